@@ -1,0 +1,287 @@
+//! Reading problem and schedule files (TOML), with errors that name the file and the field.
+
+mod problem_file;
+mod schedule_file;
+
+pub use problem_file::{load_problem, parse_problem};
+pub use schedule_file::{load_schedule, parse_schedule, ScheduleFile};
+
+use crate::robot::{Design, Footprint, Robot, DEFAULT_WIDTH_MM};
+use crate::sim::Point;
+use serde::de::DeserializeOwned;
+use serde::Deserialize;
+use std::fmt;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// The file format version this build reads.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// One thing wrong with one field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldIssue {
+    /// Dotted path of the field, e.g. `swarm.robot[2].start_mm`.
+    pub field: String,
+    pub reason: String,
+}
+
+impl fmt::Display for FieldIssue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.field, self.reason)
+    }
+}
+
+fn list(issues: &[FieldIssue]) -> String {
+    issues
+        .iter()
+        .map(|i| i.to_string())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+fn at(line: &Option<(usize, usize)>) -> String {
+    match line {
+        Some((l, c)) => format!(":{l}:{c}"),
+        None => String::new(),
+    }
+}
+
+/// Why an input file was refused.
+#[derive(Debug, Error)]
+pub enum InputError {
+    #[error("{}: cannot read: {source}", file.display())]
+    Io {
+        file: PathBuf,
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML or does not have the format's shape.
+    #[error("{}{}: {}{message}", file.display(), at(location), field.as_deref().map(|f| format!("{f}: ")).unwrap_or_default())]
+    Syntax {
+        file: PathBuf,
+        field: Option<String>,
+        location: Option<(usize, usize)>,
+        message: String,
+    },
+    /// The file parses but its values are wrong.
+    #[error("{}: {}", file.display(), list(issues))]
+    Invalid {
+        file: PathBuf,
+        issues: Vec<FieldIssue>,
+    },
+}
+
+impl InputError {
+    /// The issues of an `Invalid` error (empty for the others).
+    pub fn issues(&self) -> &[FieldIssue] {
+        match self {
+            InputError::Invalid { issues, .. } => issues,
+            _ => &[],
+        }
+    }
+
+    /// The field the error names, for `Syntax` errors.
+    pub fn fields(&self) -> Vec<String> {
+        match self {
+            InputError::Syntax { field, .. } => field.iter().cloned().collect(),
+            InputError::Invalid { issues, .. } => issues.iter().map(|i| i.field.clone()).collect(),
+            InputError::Io { .. } => Vec::new(),
+        }
+    }
+}
+
+/// Line and column (1-based) of byte `offset` in `text`.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
+/// Deserialize `text` as `T`, naming the field and position of any failure.
+fn deserialize<T: DeserializeOwned>(file: &Path, text: &str) -> Result<T, InputError> {
+    let syntax = |field: Option<String>, err: toml::de::Error| InputError::Syntax {
+        file: file.to_path_buf(),
+        field,
+        location: err.span().map(|s| line_column(text, s.start)),
+        message: err.message().trim().to_string(),
+    };
+    let de = toml::Deserializer::parse(text).map_err(|e| syntax(None, e))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let field = (path != "." && !path.is_empty()).then_some(path);
+        syntax(field, e.into_inner())
+    })
+}
+
+fn read(file: &Path) -> Result<String, InputError> {
+    std::fs::read_to_string(file).map_err(|source| InputError::Io {
+        file: file.to_path_buf(),
+        source,
+    })
+}
+
+/// Collects field issues while converting raw values.
+#[derive(Debug, Default)]
+pub(crate) struct Checker {
+    pub issues: Vec<FieldIssue>,
+}
+
+impl Checker {
+    pub fn fail(&mut self, field: impl Into<String>, reason: impl Into<String>) {
+        self.issues.push(FieldIssue {
+            field: field.into(),
+            reason: reason.into(),
+        });
+    }
+
+    /// `v` if finite.
+    pub fn finite(&mut self, field: &str, v: f64) -> Option<f64> {
+        if v.is_finite() {
+            Some(v)
+        } else {
+            self.fail(field, format!("must be a finite number, got {v}"));
+            None
+        }
+    }
+
+    /// `v` if finite and > 0.
+    pub fn positive(&mut self, field: &str, v: f64) -> Option<f64> {
+        let v = self.finite(field, v)?;
+        if v > 0.0 {
+            Some(v)
+        } else {
+            self.fail(field, format!("must be positive, got {v}"));
+            None
+        }
+    }
+
+    /// `v` if finite and >= 0.
+    pub fn non_negative(&mut self, field: &str, v: f64) -> Option<f64> {
+        let v = self.finite(field, v)?;
+        if v >= 0.0 {
+            Some(v)
+        } else {
+            self.fail(field, format!("must not be negative, got {v}"));
+            None
+        }
+    }
+
+    pub fn point(&mut self, field: &str, p: [f64; 2]) -> Option<Point> {
+        match (p[0].is_finite(), p[1].is_finite()) {
+            (true, true) => Some(Point::new(p[0], p[1])),
+            _ => {
+                self.fail(
+                    field,
+                    format!("must be two finite numbers, got [{}, {}]", p[0], p[1]),
+                );
+                None
+            }
+        }
+    }
+
+    pub fn finish<T>(self, file: &Path, value: Option<T>) -> Result<T, InputError> {
+        match value {
+            Some(v) if self.issues.is_empty() => Ok(v),
+            _ => Err(InputError::Invalid {
+                file: file.to_path_buf(),
+                issues: self.issues,
+            }),
+        }
+    }
+}
+
+/// A number or a list of numbers (one per pivot mode).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub(crate) enum OneOrMany {
+    One(f64),
+    Many(Vec<f64>),
+}
+
+impl OneOrMany {
+    fn values(&self) -> Vec<f64> {
+        match self {
+            OneOrMany::One(v) => vec![*v],
+            OneOrMany::Many(v) => v.clone(),
+        }
+    }
+}
+
+/// A robot as files describe it; missing values come from its design.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawRobot {
+    pub name: String,
+    pub design: Option<Design>,
+    pub pivot_separation_mm: Option<OneOrMany>,
+    pub tumble_length_mm: Option<f64>,
+    pub length_mm: Option<f64>,
+    pub width_mm: Option<f64>,
+    pub start_mm: Option<[f64; 2]>,
+}
+
+/// The robot's physical description, shared by robots and inventory items.
+pub(crate) struct RobotBody<'a> {
+    pub design: Option<Design>,
+    pub pivot_separation_mm: &'a OneOrMany,
+    pub tumble_length_mm: Option<f64>,
+    pub length_mm: Option<f64>,
+    pub width_mm: Option<f64>,
+}
+
+impl RobotBody<'_> {
+    /// Build the robot named `name`; issues are reported under `field`.
+    pub fn build(
+        &self,
+        check: &mut Checker,
+        field: &str,
+        name: &str,
+        default_design: Design,
+    ) -> Option<Robot> {
+        let design = self.design.unwrap_or(default_design);
+        let values = self.pivot_separation_mm.values();
+        if values.is_empty() {
+            check.fail(
+                format!("{field}.pivot_separation_mm"),
+                "needs at least one pivot separation",
+            );
+            return None;
+        }
+        let mut seps = Vec::with_capacity(values.len());
+        for v in values {
+            seps.push(check.positive(&format!("{field}.pivot_separation_mm"), v));
+        }
+        let seps: Option<Vec<f64>> = seps.into_iter().collect();
+        let seps = seps?;
+        let mut opt = |key: &str, v: Option<f64>, default: f64| match v {
+            Some(v) => check.positive(&format!("{field}.{key}"), v),
+            None => Some(default),
+        };
+        let tumble = opt(
+            "tumble_length_mm",
+            self.tumble_length_mm,
+            design.tumble_length(seps[0]),
+        );
+        let length = opt("length_mm", self.length_mm, design.body_length(seps[0]));
+        let width = opt("width_mm", self.width_mm, DEFAULT_WIDTH_MM);
+        Some(Robot {
+            name: name.to_string(),
+            pivot_separations: seps,
+            tumble_length: tumble?,
+            footprint: Footprint {
+                length: length?,
+                width: width?,
+            },
+        })
+    }
+}
+
+/// Refuse a format version this build does not read.
+pub(crate) fn check_format(check: &mut Checker, format: u32) {
+    if format != FORMAT_VERSION {
+        check.fail(
+            "format",
+            format!("version {format} is not supported (this build reads {FORMAT_VERSION})"),
+        );
+    }
+}

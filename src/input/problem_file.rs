@@ -1,0 +1,721 @@
+//! The problem file format (see problems/README.md).
+
+use super::{check_format, deserialize, read, Checker, InputError, OneOrMany, RawRobot, RobotBody};
+use crate::geometry::Polygon;
+use crate::problem::{
+    CoilPair, CoilSystem, Interval, InventoryItem, Limits, Obstacle, Pattern, Problem, Region2,
+    RobotSlot, Shape, StartRegion, Targets, Workspace,
+};
+use crate::robot::Design;
+use crate::sim::Point;
+use serde::Deserialize;
+use std::collections::HashSet;
+use std::path::Path;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawProblem {
+    format: u32,
+    name: Option<String>,
+    #[serde(default)]
+    description: String,
+    planner: Option<String>,
+    #[serde(default)]
+    workspace: RawWorkspace,
+    swarm: RawSwarm,
+    start_region: Option<RawStartRegion>,
+    targets: RawTargets,
+    final_place: Option<RawFinalPlace>,
+    #[serde(default)]
+    obstacle: Vec<RawObstacle>,
+    #[serde(default)]
+    limits: RawLimits,
+    #[serde(default)]
+    coils: RawCoils,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawWorkspace {
+    width_mm: f64,
+    height_mm: f64,
+}
+
+impl Default for RawWorkspace {
+    fn default() -> Self {
+        let w = Workspace::default();
+        RawWorkspace {
+            width_mm: w.width,
+            height_mm: w.height,
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSwarm {
+    design: Option<Design>,
+    #[serde(default)]
+    heading_deg: f64,
+    count: Option<usize>,
+    #[serde(default)]
+    robot: Vec<RawRobot>,
+    #[serde(default)]
+    inventory: Vec<RawInventoryItem>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawInventoryItem {
+    pivot_separation_mm: OneOrMany,
+    count: usize,
+    design: Option<Design>,
+    tumble_length_mm: Option<f64>,
+    length_mm: Option<f64>,
+    width_mm: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStartRegion {
+    min_mm: Option<[f64; 2]>,
+    max_mm: Option<[f64; 2]>,
+    from_mm: Option<[f64; 2]>,
+    to_mm: Option<[f64; 2]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTargets {
+    points_mm: Option<Vec<[f64; 2]>>,
+    pattern: Option<RawPattern>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawRange {
+    Fixed(f64),
+    Free { min: f64, max: f64 },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawRange2 {
+    Fixed([f64; 2]),
+    Free { min: [f64; 2], max: [f64; 2] },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPattern {
+    shape: Shape,
+    radius_mm: RawRange,
+    centre_mm: Option<RawRange2>,
+    rotation_deg: Option<RawRange>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFinalPlace {
+    centre_mm: [f64; 2],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObstacle {
+    name: Option<String>,
+    vertices_mm: Vec<[f64; 2]>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLimits {
+    sweep_min_deg: Option<f64>,
+    sweep_max_deg: Option<f64>,
+    turn_in_place: Option<bool>,
+    step_rate_hz: Option<f64>,
+    #[serde(rename = "field_mT")]
+    field_mt: Option<f64>,
+    lift_elevation_deg: Option<f64>,
+    min_distance_mm: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCoils {
+    preset: Option<String>,
+    #[serde(rename = "current_limit_A")]
+    current_limit_a: Option<f64>,
+    x: Option<RawCoilPair>,
+    y: Option<RawCoilPair>,
+    z: Option<RawCoilPair>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCoilPair {
+    radius_mm: Option<f64>,
+    separation_mm: Option<f64>,
+    turns: Option<f64>,
+}
+
+/// Read and validate the problem file at `path`.
+pub fn load_problem(path: &Path) -> Result<Problem, InputError> {
+    let text = read(path)?;
+    parse_problem(path, &text)
+}
+
+/// Validate problem text; `file` names it in errors. The problem's name defaults to the file stem.
+pub fn parse_problem(file: &Path, text: &str) -> Result<Problem, InputError> {
+    let raw: RawProblem = deserialize(file, text)?;
+    let mut check = Checker::default();
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "problem".into());
+    let problem = convert(&mut check, raw, stem);
+    check.finish(file, problem)
+}
+
+fn convert(check: &mut Checker, raw: RawProblem, stem: String) -> Option<Problem> {
+    check_format(check, raw.format);
+    let workspace = Workspace {
+        width: check
+            .positive("workspace.width_mm", raw.workspace.width_mm)
+            .unwrap_or(f64::NAN),
+        height: check
+            .positive("workspace.height_mm", raw.workspace.height_mm)
+            .unwrap_or(f64::NAN),
+    };
+    let obstacles = obstacles(check, &raw.obstacle, &workspace);
+    let (slots, inventory) = swarm(check, &raw.swarm);
+    let heading_deg = check
+        .finite("swarm.heading_deg", raw.swarm.heading_deg)
+        .unwrap_or(0.0);
+    let limits = limits(check, &raw.limits);
+    let coils = coils(check, &raw.coils);
+    let start_region = raw
+        .start_region
+        .as_ref()
+        .and_then(|r| start_region(check, r));
+    let targets = targets(check, &raw.targets, slots.len());
+    let final_place = raw
+        .final_place
+        .as_ref()
+        .and_then(|f| check.point("final_place.centre_mm", f.centre_mm));
+
+    // Places: inside the workspace, outside every obstacle.
+    let mut place = |field: String, p: Point| {
+        if workspace.width.is_finite()
+            && workspace.height.is_finite()
+            && !workspace.contains(p, 0.0)
+        {
+            check.fail(
+                &field,
+                format!(
+                    "({}, {}) lies outside the {} x {} mm workspace",
+                    p.x, p.y, workspace.width, workspace.height
+                ),
+            );
+        }
+        if let Some(o) = obstacles.iter().find(|o| o.polygon.contains(p)) {
+            check.fail(
+                &field,
+                format!("({}, {}) lies inside obstacle '{}'", p.x, p.y, o.name),
+            );
+        }
+    };
+    for (i, slot) in slots.iter().enumerate() {
+        if let Some(p) = slot.start {
+            place(format!("swarm.robot[{i}].start_mm"), p);
+        }
+    }
+    match &targets {
+        Some(Targets::Points(points)) => {
+            for (i, &p) in points.iter().enumerate() {
+                place(format!("targets.points_mm[{i}]"), p);
+            }
+        }
+        Some(Targets::Pattern(pat))
+            if pat.centre.is_fixed() && pat.radius.is_fixed() && pat.rotation_deg.is_fixed() =>
+        {
+            let c = Point::new(pat.centre.x.min, pat.centre.y.min);
+            for (k, p) in pat
+                .shape
+                .vertices(c, pat.radius.min, pat.rotation_deg.min)
+                .into_iter()
+                .enumerate()
+            {
+                place(format!("targets.pattern (vertex {k})"), p);
+            }
+        }
+        _ => {}
+    }
+    if let Some(c) = final_place {
+        place("final_place.centre_mm".into(), c);
+    }
+    match start_region {
+        Some(StartRegion::Rectangle { min, max }) => {
+            place("start_region.min_mm".into(), min);
+            place("start_region.max_mm".into(), max);
+        }
+        Some(StartRegion::Segment { from, to }) => {
+            place("start_region.from_mm".into(), from);
+            place("start_region.to_mm".into(), to);
+        }
+        None => {}
+    }
+    if start_region.is_none() && slots.iter().any(|s| s.start.is_none()) {
+        check.fail(
+            "start_region",
+            "some robots have no start_mm, so a start region is needed to design their starts",
+        );
+    }
+    if let Some(planner) = &raw.planner {
+        if planner.trim().is_empty() {
+            check.fail("planner", "must name a planner");
+        }
+    }
+    Some(Problem {
+        name: raw.name.unwrap_or(stem),
+        description: raw.description,
+        planner: raw.planner,
+        workspace,
+        slots,
+        inventory,
+        heading_deg,
+        start_region,
+        targets: targets?,
+        final_place,
+        obstacles,
+        limits: limits?,
+        coils: coils?,
+    })
+}
+
+fn swarm(check: &mut Checker, raw: &RawSwarm) -> (Vec<RobotSlot>, Vec<InventoryItem>) {
+    let default_design = raw.design.unwrap_or(Design::Secondary);
+    let mut inventory = Vec::new();
+    for (i, item) in raw.inventory.iter().enumerate() {
+        let field = format!("swarm.inventory[{i}]");
+        let body = RobotBody {
+            design: item.design,
+            pivot_separation_mm: &item.pivot_separation_mm,
+            tumble_length_mm: item.tumble_length_mm,
+            length_mm: item.length_mm,
+            width_mm: item.width_mm,
+        };
+        let label = match &item.pivot_separation_mm {
+            OneOrMany::One(s) => format!("s{s}"),
+            OneOrMany::Many(v) => format!(
+                "s{}",
+                v.iter()
+                    .map(|s| s.to_string())
+                    .collect::<Vec<_>>()
+                    .join("/")
+            ),
+        };
+        if item.count == 0 {
+            check.fail(format!("{field}.count"), "must be at least 1");
+        }
+        if let Some(prototype) = body.build(check, &field, &label, default_design) {
+            inventory.push(InventoryItem {
+                prototype,
+                count: item.count,
+            });
+        }
+    }
+
+    let mut slots = Vec::new();
+    let mut names = HashSet::new();
+    for (i, r) in raw.robot.iter().enumerate() {
+        let field = format!("swarm.robot[{i}]");
+        if r.name.trim().is_empty() {
+            check.fail(format!("{field}.name"), "must not be empty");
+        } else if !names.insert(r.name.clone()) {
+            check.fail(
+                format!("{field}.name"),
+                format!("duplicate robot name '{}'", r.name),
+            );
+        }
+        let robot = r.pivot_separation_mm.as_ref().and_then(|seps| {
+            let body = RobotBody {
+                design: r.design,
+                pivot_separation_mm: seps,
+                tumble_length_mm: r.tumble_length_mm,
+                length_mm: r.length_mm,
+                width_mm: r.width_mm,
+            };
+            body.build(check, &field, &r.name, default_design)
+        });
+        if r.pivot_separation_mm.is_none()
+            && (r.tumble_length_mm.is_some() || r.length_mm.is_some() || r.width_mm.is_some())
+        {
+            check.fail(field.clone(), "a robot chosen from the inventory takes its body from the inventory: drop tumble_length_mm, length_mm and width_mm, or give pivot_separation_mm");
+        }
+        let start = r
+            .start_mm
+            .and_then(|p| check.point(&format!("{field}.start_mm"), p));
+        slots.push(RobotSlot {
+            name: r.name.clone(),
+            robot,
+            start,
+        });
+    }
+    if let Some(count) = raw.count {
+        if !raw.robot.is_empty() {
+            check.fail(
+                "swarm.count",
+                "give either swarm.count or [[swarm.robot]] entries, not both",
+            );
+        } else {
+            slots.extend((1..=count).map(|k| RobotSlot {
+                name: format!("r{k}"),
+                robot: None,
+                start: None,
+            }));
+        }
+    }
+    if slots.is_empty() {
+        check.fail(
+            "swarm",
+            "has no robots: give [[swarm.robot]] entries or swarm.count",
+        );
+    }
+    let open = slots.iter().filter(|s| s.robot.is_none()).count();
+    let stock: usize = raw.inventory.iter().map(|i| i.count).sum();
+    if open > stock {
+        let field = if raw.inventory.is_empty() {
+            "swarm.inventory"
+        } else {
+            "swarm.inventory[].count"
+        };
+        check.fail(field, format!("{open} robots need a pivot separation from the inventory, which holds only {stock}"));
+    }
+    (slots, inventory)
+}
+
+fn range(check: &mut Checker, field: &str, raw: &RawRange, positive: bool) -> Option<Interval> {
+    let (min, max) = match *raw {
+        RawRange::Fixed(v) => (v, v),
+        RawRange::Free { min, max } => (min, max),
+    };
+    let check_one = |c: &mut Checker, v| {
+        if positive {
+            c.positive(field, v)
+        } else {
+            c.finite(field, v)
+        }
+    };
+    let (min, max) = (check_one(check, min)?, check_one(check, max)?);
+    if min > max {
+        check.fail(field, format!("min {min} is larger than max {max}"));
+        return None;
+    }
+    Some(Interval { min, max })
+}
+
+fn targets(check: &mut Checker, raw: &RawTargets, robots: usize) -> Option<Targets> {
+    let targets = match (&raw.points_mm, &raw.pattern) {
+        (Some(_), Some(_)) => {
+            check.fail("targets", "give either points_mm or pattern, not both");
+            return None;
+        }
+        (None, None) => {
+            check.fail("targets", "give points_mm or a pattern");
+            return None;
+        }
+        (Some(points), None) => {
+            if points.is_empty() {
+                check.fail("targets.points_mm", "is empty: give one target per robot");
+                return None;
+            }
+            let pts: Option<Vec<Point>> = points
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| check.point(&format!("targets.points_mm[{i}]"), p))
+                .collect();
+            let pts = pts?;
+            for i in 0..pts.len() {
+                for j in i + 1..pts.len() {
+                    if (pts[i] - pts[j]).norm() == 0.0 {
+                        check.fail(
+                            format!("targets.points_mm[{j}]"),
+                            format!("repeats targets.points_mm[{i}]"),
+                        );
+                    }
+                }
+            }
+            Targets::Points(pts)
+        }
+        (None, Some(p)) => {
+            let radius = range(check, "targets.pattern.radius_mm", &p.radius_mm, true);
+            let centre = match &p.centre_mm {
+                None => Some(Region2 {
+                    x: Interval {
+                        min: -1e9,
+                        max: 1e9,
+                    },
+                    y: Interval {
+                        min: -1e9,
+                        max: 1e9,
+                    },
+                }),
+                Some(RawRange2::Fixed(c)) => check
+                    .point("targets.pattern.centre_mm", *c)
+                    .map(Region2::fixed),
+                Some(RawRange2::Free { min, max }) => {
+                    let x = range(
+                        check,
+                        "targets.pattern.centre_mm",
+                        &RawRange::Free {
+                            min: min[0],
+                            max: max[0],
+                        },
+                        false,
+                    );
+                    let y = range(
+                        check,
+                        "targets.pattern.centre_mm",
+                        &RawRange::Free {
+                            min: min[1],
+                            max: max[1],
+                        },
+                        false,
+                    );
+                    x.zip(y).map(|(x, y)| Region2 { x, y })
+                }
+            };
+            let rotation = match &p.rotation_deg {
+                None => Some(Interval::fixed(0.0)),
+                Some(r) => range(check, "targets.pattern.rotation_deg", r, false),
+            };
+            Targets::Pattern(Pattern {
+                shape: p.shape,
+                radius: radius?,
+                centre: centre?,
+                rotation_deg: rotation?,
+            })
+        }
+    };
+    if targets.len() != robots && robots > 0 {
+        let field = if raw.pattern.is_some() {
+            "targets.pattern.shape"
+        } else {
+            "targets.points_mm"
+        };
+        check.fail(
+            field,
+            format!("gives {} targets for {robots} robots", targets.len()),
+        );
+    }
+    Some(targets)
+}
+
+fn start_region(check: &mut Checker, raw: &RawStartRegion) -> Option<StartRegion> {
+    match (raw.min_mm, raw.max_mm, raw.from_mm, raw.to_mm) {
+        (Some(min), Some(max), None, None) => {
+            let (min, max) = (
+                check.point("start_region.min_mm", min)?,
+                check.point("start_region.max_mm", max)?,
+            );
+            if min.x >= max.x || min.y >= max.y {
+                check.fail(
+                    "start_region",
+                    "min_mm must lie below and left of max_mm (a rectangle of positive area)",
+                );
+                return None;
+            }
+            Some(StartRegion::Rectangle { min, max })
+        }
+        (None, None, Some(from), Some(to)) => {
+            let (from, to) = (
+                check.point("start_region.from_mm", from)?,
+                check.point("start_region.to_mm", to)?,
+            );
+            if (to - from).norm() == 0.0 {
+                check.fail(
+                    "start_region",
+                    "from_mm and to_mm must differ (a segment of positive length)",
+                );
+                return None;
+            }
+            Some(StartRegion::Segment { from, to })
+        }
+        _ => {
+            check.fail(
+                "start_region",
+                "give min_mm and max_mm (a rectangle) or from_mm and to_mm (a segment)",
+            );
+            None
+        }
+    }
+}
+
+fn obstacles(check: &mut Checker, raw: &[RawObstacle], workspace: &Workspace) -> Vec<Obstacle> {
+    let mut out = Vec::new();
+    let mut names = HashSet::new();
+    for (i, o) in raw.iter().enumerate() {
+        let field = format!("obstacle[{i}]");
+        let name = o.name.clone().unwrap_or_else(|| format!("obstacle {i}"));
+        if !names.insert(name.clone()) {
+            check.fail(
+                format!("{field}.name"),
+                format!("duplicate obstacle name '{name}'"),
+            );
+        }
+        let pts: Option<Vec<Point>> = o
+            .vertices_mm
+            .iter()
+            .enumerate()
+            .map(|(k, &p)| check.point(&format!("{field}.vertices_mm[{k}]"), p))
+            .collect();
+        let Some(pts) = pts else { continue };
+        if pts.len() < 3 {
+            check.fail(
+                format!("{field}.vertices_mm"),
+                format!("a polygon needs at least 3 vertices, got {}", pts.len()),
+            );
+            continue;
+        }
+        let polygon = Polygon::new(pts);
+        if let Some((a, b)) = polygon.self_intersection() {
+            check.fail(
+                format!("{field}.vertices_mm"),
+                format!("the polygon intersects itself (edges {a} and {b} cross)"),
+            );
+            continue;
+        }
+        if polygon.signed_area().abs() < 1e-9 {
+            check.fail(format!("{field}.vertices_mm"), "the polygon has no area");
+            continue;
+        }
+        let (lo, hi) = bounding_box(&polygon.vertices);
+        if workspace.width.is_finite()
+            && (lo.x.max(-workspace.width / 2.0) > hi.x.min(workspace.width / 2.0)
+                || lo.y.max(-workspace.height / 2.0) > hi.y.min(workspace.height / 2.0))
+        {
+            check.fail(
+                format!("{field}.vertices_mm"),
+                "the obstacle lies wholly outside the workspace",
+            );
+        }
+        out.push(Obstacle { name, polygon });
+    }
+    out
+}
+
+fn bounding_box(points: &[Point]) -> (Point, Point) {
+    let lo = points
+        .iter()
+        .fold(Point::repeat(f64::INFINITY), |a, p| a.inf(p));
+    let hi = points
+        .iter()
+        .fold(Point::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
+    (lo, hi)
+}
+
+fn limits(check: &mut Checker, raw: &RawLimits) -> Option<Limits> {
+    let d = Limits::default();
+    let mut get = |key: &str, v: Option<f64>, default: f64, positive: bool| -> Option<f64> {
+        let field = format!("limits.{key}");
+        match v {
+            None => Some(default),
+            Some(v) if positive => check.positive(&field, v),
+            Some(v) => check.non_negative(&field, v),
+        }
+    };
+    let sweep_min_deg = get("sweep_min_deg", raw.sweep_min_deg, d.sweep_min_deg, true);
+    let sweep_max_deg = get("sweep_max_deg", raw.sweep_max_deg, d.sweep_max_deg, true);
+    let step_rate_hz = get("step_rate_hz", raw.step_rate_hz, d.step_rate_hz, true);
+    let field_mt = get("field_mT", raw.field_mt, d.field_mt, true);
+    let lift = get(
+        "lift_elevation_deg",
+        raw.lift_elevation_deg,
+        d.lift_elevation_deg,
+        true,
+    );
+    let min_distance = get(
+        "min_distance_mm",
+        raw.min_distance_mm,
+        d.min_distance_mm,
+        false,
+    );
+    if let (Some(lo), Some(hi)) = (sweep_min_deg, sweep_max_deg) {
+        if lo > hi {
+            check.fail(
+                "limits.sweep_min_deg",
+                format!("{lo} is larger than limits.sweep_max_deg {hi}"),
+            );
+        }
+        if hi >= 180.0 {
+            check.fail(
+                "limits.sweep_max_deg",
+                format!("must be below 180, got {hi}"),
+            );
+        }
+    }
+    if let Some(g) = lift {
+        if g >= 90.0 {
+            check.fail(
+                "limits.lift_elevation_deg",
+                format!("must be below 90, got {g}"),
+            );
+        }
+    }
+    Some(Limits {
+        sweep_min_deg: sweep_min_deg?,
+        sweep_max_deg: sweep_max_deg?,
+        turn_in_place: raw.turn_in_place.unwrap_or(d.turn_in_place),
+        step_rate_hz: step_rate_hz?,
+        field_mt: field_mt?,
+        lift_elevation_deg: lift?,
+        min_distance_mm: min_distance?,
+    })
+}
+
+fn coils(check: &mut Checker, raw: &RawCoils) -> Option<CoilSystem> {
+    if let Some(p) = &raw.preset {
+        if p != "paper" {
+            check.fail(
+                "coils.preset",
+                format!("unknown preset '{p}' (known: paper)"),
+            );
+        }
+    }
+    let base = CoilSystem::paper();
+    let current_limit_a = match raw.current_limit_a {
+        Some(v) => check.positive("coils.current_limit_A", v)?,
+        None => base.current_limit_a,
+    };
+    // Default turns: enough for 10 mT at the current limit.
+    let mut axes = base.axes.map(|a| CoilPair {
+        turns: CoilPair::turns_for(a.radius_mm, a.separation_mm, 10.0, current_limit_a),
+        ..a
+    });
+    for (k, (name, pair)) in [("x", &raw.x), ("y", &raw.y), ("z", &raw.z)]
+        .into_iter()
+        .enumerate()
+    {
+        let Some(pair) = pair else { continue };
+        let mut get = |key: &str, v: Option<f64>, default: f64| match v {
+            Some(v) => check.positive(&format!("coils.{name}.{key}"), v),
+            None => Some(default),
+        };
+        let radius_mm = get("radius_mm", pair.radius_mm, axes[k].radius_mm)?;
+        let separation_mm = get("separation_mm", pair.separation_mm, axes[k].separation_mm)?;
+        let turns = match pair.turns {
+            Some(t) => check.positive(&format!("coils.{name}.turns"), t)?,
+            None => CoilPair::turns_for(radius_mm, separation_mm, 10.0, current_limit_a),
+        };
+        axes[k] = CoilPair {
+            radius_mm,
+            separation_mm,
+            turns,
+        };
+    }
+    Some(CoilSystem {
+        axes,
+        current_limit_a,
+    })
+}

@@ -1,0 +1,221 @@
+//! The `magswarm` command: a thin layer over the library.
+
+use clap::{Parser, Subcommand};
+use magswarm::{controllability, export, input, sim::Simulator};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "magswarm",
+    version,
+    about = "Plan and simulate swarms of magnetically actuated millirobots"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate problem files (`*.toml`) and schedule files (`*.schedule.toml`); folders are
+    /// searched for both, other files are skipped.
+    Check {
+        /// Files or folders.
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+    },
+    /// Simulate a schedule file and write the trajectory as CSV.
+    Simulate {
+        /// Schedule file (see problems/README.md).
+        schedule: PathBuf,
+        /// Output CSV (default: standard output).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        /// Samples inside each step, the last at its end.
+        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+        samples_per_step: u32,
+    },
+    /// Print the swarm's input matrix and its rank for a problem file's robots.
+    Controllability {
+        /// Problem file.
+        file: PathBuf,
+    },
+}
+
+/// Everything that can make a command fail, mapped to exit codes in `exit_code`.
+#[derive(Debug, thiserror::Error)]
+enum Failure {
+    #[error("{0}")]
+    Input(#[from] input::InputError),
+    #[error("{0}")]
+    Export(#[from] export::ExportError),
+    #[error("{0}")]
+    Sim(#[from] magswarm::SimError),
+    #[error("{0}")]
+    Usage(String),
+    #[error("{0} of {1} files refused")]
+    Refused(usize, usize),
+}
+
+fn exit_code(failure: &Failure) -> u8 {
+    match failure {
+        Failure::Input(_) | Failure::Refused(..) => 1,
+        Failure::Usage(_) => 2,
+        Failure::Sim(_) => 3,
+        Failure::Export(_) => 4,
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Check { paths } => check(&paths),
+        Command::Simulate {
+            schedule,
+            out,
+            samples_per_step,
+        } => simulate(&schedule, out.as_deref(), samples_per_step as usize),
+        Command::Controllability { file } => controllability(&file),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(failure) => {
+            eprintln!("error: {failure}");
+            ExitCode::from(exit_code(&failure))
+        }
+    }
+}
+
+fn is_schedule(path: &Path) -> bool {
+    path.to_string_lossy().ends_with(".schedule.toml")
+}
+
+fn collect_toml(path: &Path, out: &mut Vec<PathBuf>) -> Result<(), Failure> {
+    if path.is_dir() {
+        let entries = std::fs::read_dir(path)
+            .map_err(|e| Failure::Usage(format!("{}: {e}", path.display())))?;
+        let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+        paths.sort();
+        for p in paths {
+            if p.is_dir() || p.extension().is_some_and(|e| e == "toml") {
+                collect_toml(&p, out)?;
+            }
+        }
+    } else if path.extension().is_some_and(|e| e == "toml") {
+        out.push(path.to_path_buf());
+    } else if path.exists() {
+        eprintln!("skipped {} (not a .toml file)", path.display());
+    } else {
+        out.push(path.to_path_buf());
+    }
+    Ok(())
+}
+
+fn check(paths: &[PathBuf]) -> Result<(), Failure> {
+    let mut files = Vec::new();
+    for p in paths {
+        collect_toml(p, &mut files)?;
+    }
+    let mut refused = 0;
+    for file in &files {
+        let outcome = if is_schedule(file) {
+            input::load_schedule(file).map(|s| {
+                format!(
+                    "schedule, {} robots, {} steps",
+                    s.robots.len(),
+                    s.schedule.len()
+                )
+            })
+        } else {
+            input::load_problem(file)
+                .map(|p| format!("problem '{}', {} robots", p.name, p.slots.len()))
+        };
+        match outcome {
+            Ok(summary) => println!("ok {}: {summary}", file.display()),
+            Err(e) => {
+                refused += 1;
+                eprintln!("refused {e}");
+            }
+        }
+    }
+    if refused > 0 {
+        return Err(Failure::Refused(refused, files.len()));
+    }
+    Ok(())
+}
+
+fn simulate(schedule: &Path, out: Option<&Path>, samples_per_step: usize) -> Result<(), Failure> {
+    let file = input::load_schedule(schedule)?;
+    let trajectory =
+        Simulator::new(&file.robots).simulate(&file.start, &file.schedule, samples_per_step)?;
+    match out {
+        Some(path) => {
+            export::write_csv_file(path, |w| {
+                export::write_trajectory_csv(w, &file.robots, &trajectory)
+            })?;
+            let end = trajectory.final_state();
+            eprintln!(
+                "wrote {} ({} samples, {:.3} s)",
+                path.display(),
+                trajectory.samples.len(),
+                file.schedule.duration_s()
+            );
+            for (r, p) in file.robots.iter().zip(&end.positions) {
+                eprintln!("  {}: ({:.6}, {:.6}) mm", r.name, p.x, p.y);
+            }
+            eprintln!("  heading {:.6} deg", end.heading_deg);
+        }
+        None => {
+            let stdout = std::io::stdout();
+            let mut lock = stdout.lock();
+            export::write_trajectory_csv(&mut lock, &file.robots, &trajectory).map_err(
+                |source| export::ExportError::Csv {
+                    path: "<stdout>".into(),
+                    source,
+                },
+            )?;
+        }
+    }
+    Ok(())
+}
+
+fn controllability(file: &Path) -> Result<(), Failure> {
+    let problem = input::load_problem(file)?;
+    let (robots, what) = match problem.given_robots() {
+        Some(r) => (r, "the problem's robots"),
+        None => (
+            problem
+                .inventory
+                .iter()
+                .map(|i| i.prototype.clone())
+                .collect(),
+            "one robot of each inventory kind",
+        ),
+    };
+    if robots.is_empty() {
+        return Err(Failure::Usage(format!(
+            "{}: no robots with known pivot separations",
+            file.display()
+        )));
+    }
+    let b = controllability::input_matrix(&robots);
+    println!("{}: {what}", problem.name);
+    println!(
+        "rank {} (of {} states, {} inputs)",
+        controllability::rank(&b),
+        b.nrows(),
+        b.ncols()
+    );
+    println!("input matrix B (rows x_i, y_i per robot):");
+    for (i, row) in b.row_iter().enumerate() {
+        let label = format!(
+            "{} {}",
+            robots[i / 2].name,
+            if i % 2 == 0 { "x" } else { "y" }
+        );
+        let cells: Vec<String> = row.iter().map(|v| format!("{v:>9.4}")).collect();
+        println!("  {label:<12} [{}]", cells.join(" "));
+    }
+    Ok(())
+}
