@@ -4,7 +4,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn magswarm(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_magswarm")).args(args).current_dir(dir).output().expect("runs magswarm")
+    Command::new(env!("CARGO_BIN_EXE_magswarm"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("runs magswarm")
 }
 
 fn root() -> PathBuf {
@@ -25,12 +29,23 @@ fn check_accepts_the_problem_library() {
 #[test]
 fn check_refuses_broken_files_with_the_field_and_a_nonzero_exit() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("bad.toml"), "format = 1\n[swarm]\ncount = 2\nbogus = 3\n").unwrap();
-    std::fs::copy(root().join("problems/two_robots.toml"), dir.path().join("good.toml")).unwrap();
+    std::fs::write(
+        dir.path().join("bad.toml"),
+        "format = 1\n[swarm]\ncount = 2\nbogus = 3\n",
+    )
+    .unwrap();
+    std::fs::copy(
+        root().join("problems/two_robots.toml"),
+        dir.path().join("good.toml"),
+    )
+    .unwrap();
     let out = magswarm(&["check", "bad.toml", "good.toml"], dir.path());
     assert_eq!(out.status.code(), Some(1));
     let err = text(&out.stderr);
-    assert!(err.contains("bad.toml:4:1") && err.contains("bogus"), "{err}");
+    assert!(
+        err.contains("bad.toml:4:1") && err.contains("bogus"),
+        "{err}"
+    );
     assert!(text(&out.stdout).contains("ok good.toml"));
 }
 
@@ -38,11 +53,24 @@ fn check_refuses_broken_files_with_the_field_and_a_nonzero_exit() {
 fn simulate_writes_the_trajectory_csv() {
     let dir = tempfile::tempdir().unwrap();
     let schedule = root().join("problems/schedules/three_robots.schedule.toml");
-    let out = magswarm(&["simulate", schedule.to_str().unwrap(), "--out", "out/traj.csv", "--samples-per-step", "4"], dir.path());
+    let out = magswarm(
+        &[
+            "simulate",
+            schedule.to_str().unwrap(),
+            "--out",
+            "out/traj.csv",
+            "--samples-per-step",
+            "4",
+        ],
+        dir.path(),
+    );
     assert!(out.status.success(), "stderr: {}", text(&out.stderr));
     let mut reader = csv::Reader::from_path(dir.path().join("out/traj.csv")).unwrap();
     let headers = reader.headers().unwrap().clone();
-    assert_eq!(&headers.iter().take(5).collect::<Vec<_>>(), &["t_s", "robot", "x_mm", "y_mm", "heading_deg"]);
+    assert_eq!(
+        &headers.iter().take(5).collect::<Vec<_>>(),
+        &["t_s", "robot", "x_mm", "y_mm", "heading_deg"]
+    );
     let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
     assert_eq!(rows.len(), 3 * (1 + 14 * 4));
     let last = &rows[rows.len() - 1];
@@ -56,9 +84,16 @@ fn simulate_writes_the_trajectory_csv() {
 fn simulate_of_a_broken_schedule_fails_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("s.schedule.toml"), "format = 1\n[[robot]]\nname = \"a\"\npivot_separation_mm = 3\nstart_mm = [0, 0]\n[[step]]\ntumble = 2\n").unwrap();
-    let out = magswarm(&["simulate", "s.schedule.toml", "--out", "t.csv"], dir.path());
+    let out = magswarm(
+        &["simulate", "s.schedule.toml", "--out", "t.csv"],
+        dir.path(),
+    );
     assert_eq!(out.status.code(), Some(1));
-    assert!(text(&out.stderr).contains("step[0].tumble"), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("step[0].tumble"),
+        "{}",
+        text(&out.stderr)
+    );
     assert!(!dir.path().join("t.csv").exists());
 }
 

@@ -9,7 +9,15 @@ use magswarm::sim::{rotate, Point, Simulator, SwarmState, UnitState};
 const TOL: f64 = 1e-6;
 
 fn robot(s: f64, t: f64) -> Robot {
-    Robot::new(format!("s{s}"), s, t, Footprint { length: t, width: 3.0 })
+    Robot::new(
+        format!("s{s}"),
+        s,
+        t,
+        Footprint {
+            length: t,
+            width: 3.0,
+        },
+    )
 }
 
 fn close(p: Point, x: f64, y: f64) -> bool {
@@ -17,7 +25,10 @@ fn close(p: Point, x: f64, y: f64) -> bool {
 }
 
 fn run(robots: &[Robot], starts: &[Point], heading: f64, schedule: &Schedule) -> SwarmState {
-    let start = SwarmState { positions: starts.to_vec(), heading_deg: heading };
+    let start = SwarmState {
+        positions: starts.to_vec(),
+        heading_deg: heading,
+    };
     Simulator::new(robots).run(&start, schedule).unwrap()
 }
 
@@ -30,11 +41,29 @@ fn one_step(primitive: Primitive) -> Schedule {
 #[test]
 fn single_pivot_steps_match_reference() {
     let r = [robot(5.0, 5.0)];
-    let end = run(&r, &[Point::zeros()], 0.0, &one_step(Primitive::pivot(PivotEnd::S, 20.0)));
-    assert!(close(end.positions[0], -0.150768, 0.855050), "{:?}", end.positions[0]);
+    let end = run(
+        &r,
+        &[Point::zeros()],
+        0.0,
+        &one_step(Primitive::pivot(PivotEnd::S, 20.0)),
+    );
+    assert!(
+        close(end.positions[0], -0.150768, 0.855050),
+        "{:?}",
+        end.positions[0]
+    );
     assert!((end.heading_deg - 20.0).abs() < 1e-9);
-    let end = run(&r, &[Point::zeros()], 0.0, &one_step(Primitive::pivot(PivotEnd::N, -20.0)));
-    assert!(close(end.positions[0], 0.150768, 0.855050), "{:?}", end.positions[0]);
+    let end = run(
+        &r,
+        &[Point::zeros()],
+        0.0,
+        &one_step(Primitive::pivot(PivotEnd::N, -20.0)),
+    );
+    assert!(
+        close(end.positions[0], 0.150768, 0.855050),
+        "{:?}",
+        end.positions[0]
+    );
     assert!((end.heading_deg + 20.0).abs() < 1e-9);
 }
 
@@ -43,7 +72,11 @@ fn straight_schedule(theta: f64, k: usize) -> Schedule {
     let mut s = Schedule::new();
     s.push(Primitive::pivot(PivotEnd::S, theta / 2.0), 0.5);
     s.push_walk(PivotEnd::N, -theta, k - 1, 0.5);
-    let (end, sign) = if k % 2 == 0 { (PivotEnd::S, 1.0) } else { (PivotEnd::N, -1.0) };
+    let (end, sign) = if k % 2 == 0 {
+        (PivotEnd::S, 1.0)
+    } else {
+        (PivotEnd::N, -1.0)
+    };
     s.push(Primitive::pivot(end, sign * theta / 2.0), 0.5);
     s
 }
@@ -52,13 +85,26 @@ fn straight_schedule(theta: f64, k: usize) -> Schedule {
 fn straight_line_matches_reference_and_closed_form() {
     let schedule = straight_schedule(30.0, 10);
     let end = run(&[robot(7.0, 7.0)], &[Point::zeros()], 0.0, &schedule);
-    assert!(close(end.positions[0], 0.0, 18.117333), "{:?}", end.positions[0]);
+    assert!(
+        close(end.positions[0], 0.0, 18.117333),
+        "{:?}",
+        end.positions[0]
+    );
     assert!(end.heading_deg.abs() < 1e-9);
     for k in 1..=9 {
         for &(s, theta) in &[(3.0, 24.0), (9.0, 40.0), (5.0, -15.0)] {
-            let end = run(&[robot(s, s)], &[Point::zeros()], 0.0, &straight_schedule(theta, k));
+            let end = run(
+                &[robot(s, s)],
+                &[Point::zeros()],
+                0.0,
+                &straight_schedule(theta, k),
+            );
             let cf = straight_path(s, theta, k);
-            assert!((end.positions[0] - cf).norm() < TOL, "k={k} s={s} theta={theta}: {:?} vs {cf:?}", end.positions[0]);
+            assert!(
+                (end.positions[0] - cf).norm() < TOL,
+                "k={k} s={s} theta={theta}: {:?} vs {cf:?}",
+                end.positions[0]
+            );
             assert!(end.heading_deg.abs() < 1e-9);
         }
     }
@@ -73,8 +119,17 @@ fn triangle_schedule(theta: f64, k: usize) -> Schedule {
 
 #[test]
 fn triangle_matches_reference_and_closed_form() {
-    let end = run(&[robot(15.0, 15.0)], &[Point::zeros()], 0.0, &triangle_schedule(20.0, 8));
-    assert!(close(end.positions[0], -7.236886, 0.0), "{:?}", end.positions[0]);
+    let end = run(
+        &[robot(15.0, 15.0)],
+        &[Point::zeros()],
+        0.0,
+        &triangle_schedule(20.0, 8),
+    );
+    assert!(
+        close(end.positions[0], -7.236886, 0.0),
+        "{:?}",
+        end.positions[0]
+    );
     assert!(end.heading_deg.abs() < 1e-9);
     for &(s, theta, k) in &[(15.0, 20.0, 8), (3.0, 24.0, 12), (9.0, 35.0, 4)] {
         let tri = TrianglePath::new(s, theta, k);
@@ -82,8 +137,18 @@ fn triangle_matches_reference_and_closed_form() {
         let mut first = Schedule::new();
         first.push_walk(PivotEnd::S, theta, k, 0.5);
         let apex = run(&[robot(s, s)], &[Point::zeros()], 0.0, &first);
-        assert!((apex.positions[0] - tri.apex()).norm() < TOL, "apex {:?} vs {:?}", apex.positions[0], tri.apex());
-        let end = run(&[robot(s, s)], &[Point::zeros()], 0.0, &triangle_schedule(theta, k));
+        assert!(
+            (apex.positions[0] - tri.apex()).norm() < TOL,
+            "apex {:?} vs {:?}",
+            apex.positions[0],
+            tri.apex()
+        );
+        let end = run(
+            &[robot(s, s)],
+            &[Point::zeros()],
+            0.0,
+            &triangle_schedule(theta, k),
+        );
         assert!((end.positions[0] - tri.end()).norm() < TOL);
     }
 }
@@ -91,19 +156,36 @@ fn triangle_matches_reference_and_closed_form() {
 #[test]
 fn three_robots_walk_then_tumble_match_reference() {
     let robots = [robot(3.0, 10.0), robot(5.0, 10.0), robot(9.0, 10.0)];
-    let starts = [Point::new(0.0, 0.0), Point::new(20.0, 0.0), Point::new(40.0, 0.0)];
+    let starts = [
+        Point::new(0.0, 0.0),
+        Point::new(20.0, 0.0),
+        Point::new(40.0, 0.0),
+    ];
     let mut s = Schedule::new();
     s.push_walk(PivotEnd::S, 24.0, 12, 0.5);
-    s.push(Primitive::Tumble { sense: TumbleSense::Forward }, 0.5);
+    s.push(
+        Primitive::Tumble {
+            sense: TumbleSense::Forward,
+        },
+        0.5,
+    );
     let end = run(&robots, &starts, 0.0, &s);
-    let expect = [(8.443818, 7.321260), (27.406364, 12.202099), (45.331455, 21.963779)];
+    let expect = [
+        (8.443818, 7.321260),
+        (27.406364, 12.202099),
+        (45.331455, 21.963779),
+    ];
     for (p, &(x, y)) in end.positions.iter().zip(&expect) {
         assert!(close(*p, x, y), "{p:?} vs ({x}, {y})");
     }
     assert!((end.heading_deg - 180.0).abs() < 1e-9);
     s.push(Primitive::pivot(PivotEnd::S, 20.0), 0.5);
     let end = run(&robots, &starts, 0.0, &s);
-    let expect = [(8.534279, 6.808229), (27.557132, 11.347049), (45.602838, 20.424688)];
+    let expect = [
+        (8.534279, 6.808229),
+        (27.557132, 11.347049),
+        (45.602838, 20.424688),
+    ];
     for (p, &(x, y)) in end.positions.iter().zip(&expect) {
         assert!(close(*p, x, y), "{p:?} vs ({x}, {y})");
     }
@@ -113,13 +195,25 @@ fn three_robots_walk_then_tumble_match_reference() {
 #[test]
 fn every_position_is_start_plus_s_a_plus_t_b() {
     let robots = [robot(3.0, 10.0), robot(9.0, 10.0), robot(5.0, 5.0)];
-    let starts = [Point::new(1.0, 2.0), Point::new(-10.0, 4.0), Point::new(7.0, -3.0)];
+    let starts = [
+        Point::new(1.0, 2.0),
+        Point::new(-10.0, 4.0),
+        Point::new(7.0, -3.0),
+    ];
     let mut s = Schedule::new();
     s.push_walk(PivotEnd::N, 17.0, 5, 0.5);
     s.push(Primitive::Turn { angle_deg: 33.0 }, 0.5);
-    s.push(Primitive::Tumble { sense: TumbleSense::Backward }, 0.5);
+    s.push(
+        Primitive::Tumble {
+            sense: TumbleSense::Backward,
+        },
+        0.5,
+    );
     s.push_walk(PivotEnd::S, -28.0, 3, 0.5);
-    let start = SwarmState { positions: starts.to_vec(), heading_deg: 12.0 };
+    let start = SwarmState {
+        positions: starts.to_vec(),
+        heading_deg: 12.0,
+    };
     let traj = Simulator::new(&robots).simulate(&start, &s, 7).unwrap();
     assert_eq!(traj.samples.len(), 1 + 7 * s.len());
     let unit = UnitState::new(12.0).after_schedule(&s);
@@ -134,11 +228,19 @@ fn every_position_is_start_plus_s_a_plus_t_b() {
 #[test]
 fn samples_inside_a_pivot_step_lie_on_the_rigid_arc() {
     let r = [robot(5.0, 5.0)];
-    let start = SwarmState { positions: vec![Point::zeros()], heading_deg: 0.0 };
-    let traj = Simulator::new(&r).simulate(&start, &one_step(Primitive::pivot(PivotEnd::S, 40.0)), 16).unwrap();
+    let start = SwarmState {
+        positions: vec![Point::zeros()],
+        heading_deg: 0.0,
+    };
+    let traj = Simulator::new(&r)
+        .simulate(&start, &one_step(Primitive::pivot(PivotEnd::S, 40.0)), 16)
+        .unwrap();
     let pivot = Point::new(-2.5, 0.0);
     for (j, sample) in traj.samples.iter().enumerate() {
-        assert!(((sample.positions[0] - pivot).norm() - 2.5).abs() < TOL, "sample {j} off the arc");
+        assert!(
+            ((sample.positions[0] - pivot).norm() - 2.5).abs() < TOL,
+            "sample {j} off the arc"
+        );
         let expected = pivot + rotate(Point::new(2.5, 0.0), 40.0 * j as f64 / 16.0);
         assert!((sample.positions[0] - expected).norm() < TOL);
         assert!((sample.t_s - 0.5 * j as f64 / 16.0).abs() < 1e-12);
@@ -152,12 +254,26 @@ fn samples_inside_a_pivot_step_lie_on_the_rigid_arc() {
 #[test]
 fn tumble_samples_move_along_the_heading() {
     let r = [robot(3.0, 10.0)];
-    let start = SwarmState { positions: vec![Point::new(1.0, 1.0)], heading_deg: 90.0 };
-    let traj = Simulator::new(&r).simulate(&start, &one_step(Primitive::Tumble { sense: TumbleSense::Forward }), 4).unwrap();
+    let start = SwarmState {
+        positions: vec![Point::new(1.0, 1.0)],
+        heading_deg: 90.0,
+    };
+    let traj = Simulator::new(&r)
+        .simulate(
+            &start,
+            &one_step(Primitive::Tumble {
+                sense: TumbleSense::Forward,
+            }),
+            4,
+        )
+        .unwrap();
     let ys: Vec<f64> = traj.samples.iter().map(|s| s.positions[0].y).collect();
     assert!(ys.windows(2).all(|w| w[1] > w[0]));
     assert!((ys[4] - 11.0).abs() < TOL && (ys[2] - 6.0).abs() < TOL);
-    assert!(traj.samples.iter().all(|s| (s.positions[0].x - 1.0).abs() < TOL));
+    assert!(traj
+        .samples
+        .iter()
+        .all(|s| (s.positions[0].x - 1.0).abs() < TOL));
     assert!((traj.samples[4].heading_deg - 270.0).abs() < 1e-9);
 }
 
@@ -167,14 +283,24 @@ fn paper_eq3_matches_the_rigid_model() {
         for k in 1..=9 {
             let mut s = Schedule::new();
             for i in 1..=k {
-                let p = if i % 2 == 1 { Primitive::pivot(PivotEnd::S, t1) } else { Primitive::pivot(PivotEnd::N, -t2) };
+                let p = if i % 2 == 1 {
+                    Primitive::pivot(PivotEnd::S, t1)
+                } else {
+                    Primitive::pivot(PivotEnd::N, -t2)
+                };
                 s.push(p, 0.5);
             }
             let rigid = run(&[robot(4.0, 4.0)], &[Point::zeros()], 0.0, &s).positions[0];
             let eq = paper_eq34(4.0, t1, t2, k);
-            assert!((rigid.x - eq.x).abs() < TOL, "Eq. (3), theta=({t1},{t2}) k={k}");
+            assert!(
+                (rigid.x - eq.x).abs() < TOL,
+                "Eq. (3), theta=({t1},{t2}) k={k}"
+            );
             if t1 == t2 {
-                assert!((rigid.y - eq.y).abs() < TOL, "Eq. (4) with equal angles, k={k}");
+                assert!(
+                    (rigid.y - eq.y).abs() < TOL,
+                    "Eq. (4) with equal angles, k={k}"
+                );
             }
         }
     }
@@ -189,31 +315,49 @@ fn paper_eq4_erratum_is_pinned() {
     let rigid = run(&[robot(1.0, 1.0)], &[Point::zeros()], 0.0, &s).positions[0];
     // MODEL.md prints x = -0.103817; the rigid model gives
     // x = (cos 30 - 1 + cos 30 - cos 20) / 2 = -0.1038209, so its x is checked to 1e-5.
-    assert!((rigid.x + 0.103817).abs() < 1e-5 && (rigid.x + 0.1038209066).abs() < TOL, "{rigid:?}");
+    assert!(
+        (rigid.x + 0.103817).abs() < 1e-5 && (rigid.x + 0.1038209066).abs() < TOL,
+        "{rigid:?}"
+    );
     assert!((rigid.y - 0.328990).abs() < TOL, "{rigid:?}");
     let eq = paper_eq34(1.0, 30.0, 10.0, 2);
     assert!((eq.x - rigid.x).abs() < TOL);
-    assert!((eq.y - 0.671010).abs() < TOL, "Eq. (4) as printed gives 0.671010, got {}", eq.y);
+    assert!(
+        (eq.y - 0.671010).abs() < TOL,
+        "Eq. (4) as printed gives 0.671010, got {}",
+        eq.y
+    );
     // No rigid rotation about a pivot at distance s/2 reaches Eq. (4)'s point.
     assert!((eq.y - rigid.y).abs() > 0.3);
 }
 
 #[test]
 fn circular_path_radius_matches_simulation() {
-    for &(s, t1, t2, heading, start) in
-        &[(5.0, 30.0, 10.0, 0.0, (0.0, 0.0)), (3.0, 20.0, 35.0, 40.0, (10.0, -5.0)), (9.0, 25.0, 0.0, -70.0, (0.0, 3.0))]
-    {
+    for &(s, t1, t2, heading, start) in &[
+        (5.0, 30.0, 10.0, 0.0, (0.0, 0.0)),
+        (3.0, 20.0, 35.0, 40.0, (10.0, -5.0)),
+        (9.0, 25.0, 0.0, -70.0, (0.0, 3.0)),
+    ] {
         let circle = CirclePath::new(s, t1, t2).unwrap();
         let start = Point::new(start.0, start.1);
         let centre = start + rotate(circle.centre, heading);
         assert!(((start - centre).norm() - circle.radius).abs() < TOL);
-        let mut state = SwarmState { positions: vec![start], heading_deg: heading };
+        let mut state = SwarmState {
+            positions: vec![start],
+            heading_deg: heading,
+        };
         let sim = Simulator::new(&[robot(s, s)]);
         for _ in 0..12 {
-            sim.apply(&mut state, &Primitive::pivot(PivotEnd::S, t1)).unwrap();
-            sim.apply(&mut state, &Primitive::pivot(PivotEnd::N, -t2)).unwrap();
+            sim.apply(&mut state, &Primitive::pivot(PivotEnd::S, t1))
+                .unwrap();
+            sim.apply(&mut state, &Primitive::pivot(PivotEnd::N, -t2))
+                .unwrap();
             let r = (state.positions[0] - centre).norm();
-            assert!((r - circle.radius).abs() < TOL, "s={s} ({t1},{t2}): {r} vs {}", circle.radius);
+            assert!(
+                (r - circle.radius).abs() < TOL,
+                "s={s} ({t1},{t2}): {r} vs {}",
+                circle.radius
+            );
         }
     }
     assert!(CirclePath::new(5.0, 20.0, 20.0).is_none());
@@ -226,7 +370,10 @@ fn ranks_of_the_input_matrix() {
     let pri = |s| Design::Primary.robot(format!("s{s}"), s);
     assert_eq!(swarm_rank(&[sec(3.0)]), 2);
     assert_eq!(swarm_rank(&[sec(3.0), sec(9.0)]), 4);
-    assert_eq!(swarm_rank(&[sec(3.0), sec(5.0), sec(7.0), sec(9.0), sec(3.0)]), 4);
+    assert_eq!(
+        swarm_rank(&[sec(3.0), sec(5.0), sec(7.0), sec(9.0), sec(3.0)]),
+        4
+    );
     assert_eq!(swarm_rank(&[sec(5.0), sec(5.0), sec(5.0)]), 2);
     assert_eq!(swarm_rank(&[pri(3.0), pri(5.0), pri(7.0), pri(9.0)]), 2);
     // The paper's layout for the secondary design: nu_i = s_i / 10, tumbling columns -1 and 1.
@@ -240,9 +387,19 @@ fn ranks_of_the_input_matrix() {
 #[test]
 fn missing_pivot_mode_is_an_error_not_a_panic() {
     let r = [robot(3.0, 10.0)];
-    let start = SwarmState { positions: vec![Point::zeros()], heading_deg: 0.0 };
-    let s = one_step(Primitive::Pivot { end: PivotEnd::S, sweep_deg: 10.0, mode: 1 });
+    let start = SwarmState {
+        positions: vec![Point::zeros()],
+        heading_deg: 0.0,
+    };
+    let s = one_step(Primitive::Pivot {
+        end: PivotEnd::S,
+        sweep_deg: 10.0,
+        mode: 1,
+    });
     assert!(Simulator::new(&r).run(&start, &s).is_err());
-    let wrong = SwarmState { positions: vec![], heading_deg: 0.0 };
+    let wrong = SwarmState {
+        positions: vec![],
+        heading_deg: 0.0,
+    };
     assert!(Simulator::new(&r).run(&wrong, &s).is_err());
 }

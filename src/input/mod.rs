@@ -16,6 +16,10 @@ use thiserror::Error;
 
 /// The file format version this build reads.
 pub const FORMAT_VERSION: u32 = 1;
+/// Most robots a problem may ask for.
+pub const MAX_ROBOTS: usize = 10_000;
+/// Most primitives a schedule file may expand to.
+pub const MAX_STEPS: usize = 1_000_000;
 
 /// One thing wrong with one field.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,12 +109,45 @@ fn deserialize<T: DeserializeOwned>(file: &Path, text: &str) -> Result<T, InputE
         location: err.span().map(|s| line_column(text, s.start)),
         message: err.message().trim().to_string(),
     };
+    // The version first, so a newer file is refused for its version, not for its new keys.
+    #[derive(Deserialize)]
+    struct Version {
+        format: Option<toml::Value>,
+    }
+    let version: Version = toml::from_str(text).map_err(|e| syntax(None, e))?;
+    match version.format {
+        None => {
+            return Err(invalid(
+                file,
+                "format",
+                format!("is missing (this build reads format = {FORMAT_VERSION})"),
+            ))
+        }
+        Some(toml::Value::Integer(v)) if v == i64::from(FORMAT_VERSION) => {}
+        Some(v) => {
+            return Err(invalid(
+                file,
+                "format",
+                format!("version {v} is not supported (this build reads {FORMAT_VERSION})"),
+            ))
+        }
+    }
     let de = toml::Deserializer::parse(text).map_err(|e| syntax(None, e))?;
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
         let field = (path != "." && !path.is_empty()).then_some(path);
         syntax(field, e.into_inner())
     })
+}
+
+fn invalid(file: &Path, field: &str, reason: String) -> InputError {
+    InputError::Invalid {
+        file: file.to_path_buf(),
+        issues: vec![FieldIssue {
+            field: field.into(),
+            reason,
+        }],
+    }
 }
 
 fn read(file: &Path) -> Result<String, InputError> {
@@ -192,7 +229,10 @@ impl Checker {
 
 /// A number or a list of numbers (one per pivot mode).
 #[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    expecting = "a pivot separation in mm, or a list of them (one per pivot mode)"
+)]
 pub(crate) enum OneOrMany {
     One(f64),
     Many(Vec<f64>),
@@ -209,7 +249,7 @@ impl OneOrMany {
 
 /// A robot as files describe it; missing values come from its design.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 pub(crate) struct RawRobot {
     pub name: String,
     pub design: Option<Design>,
@@ -273,15 +313,5 @@ impl RobotBody<'_> {
                 width: width?,
             },
         })
-    }
-}
-
-/// Refuse a format version this build does not read.
-pub(crate) fn check_format(check: &mut Checker, format: u32) {
-    if format != FORMAT_VERSION {
-        check.fail(
-            "format",
-            format!("version {format} is not supported (this build reads {FORMAT_VERSION})"),
-        );
     }
 }

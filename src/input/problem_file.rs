@@ -1,6 +1,6 @@
 //! The problem file format (see problems/README.md).
 
-use super::{check_format, deserialize, read, Checker, InputError, OneOrMany, RawRobot, RobotBody};
+use super::{deserialize, read, Checker, InputError, OneOrMany, RawRobot, RobotBody, MAX_ROBOTS};
 use crate::geometry::Polygon;
 use crate::problem::{
     CoilPair, CoilSystem, Interval, InventoryItem, Limits, Obstacle, Pattern, Problem, Region2,
@@ -13,9 +13,10 @@ use std::collections::HashSet;
 use std::path::Path;
 
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawProblem {
-    format: u32,
+    #[serde(rename = "format")]
+    _format: u32,
     name: Option<String>,
     #[serde(default)]
     description: String,
@@ -35,7 +36,7 @@ struct RawProblem {
 }
 
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawWorkspace {
     width_mm: f64,
     height_mm: f64,
@@ -52,7 +53,7 @@ impl Default for RawWorkspace {
 }
 
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawSwarm {
     design: Option<Design>,
     #[serde(default)]
@@ -65,7 +66,7 @@ struct RawSwarm {
 }
 
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawInventoryItem {
     pivot_separation_mm: OneOrMany,
     count: usize,
@@ -76,7 +77,7 @@ struct RawInventoryItem {
 }
 
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawStartRegion {
     min_mm: Option<[f64; 2]>,
     max_mm: Option<[f64; 2]>,
@@ -85,28 +86,36 @@ struct RawStartRegion {
 }
 
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawTargets {
     points_mm: Option<Vec<[f64; 2]>>,
     pattern: Option<RawPattern>,
 }
 
 #[derive(Debug, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    deny_unknown_fields,
+    expecting = "a number (fixed) or an inline table {min, max} (free)"
+)]
 enum RawRange {
     Fixed(f64),
     Free { min: f64, max: f64 },
 }
 
 #[derive(Debug, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    deny_unknown_fields,
+    expecting = "a point [x, y] (fixed) or an inline table {min = [x, y], max = [x, y]} (free)"
+)]
 enum RawRange2 {
     Fixed([f64; 2]),
     Free { min: [f64; 2], max: [f64; 2] },
 }
 
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawPattern {
     shape: Shape,
     radius_mm: RawRange,
@@ -115,20 +124,20 @@ struct RawPattern {
 }
 
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawFinalPlace {
     centre_mm: [f64; 2],
 }
 
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawObstacle {
     name: Option<String>,
     vertices_mm: Vec<[f64; 2]>,
 }
 
 #[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawLimits {
     sweep_min_deg: Option<f64>,
     sweep_max_deg: Option<f64>,
@@ -141,7 +150,7 @@ struct RawLimits {
 }
 
 #[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawCoils {
     preset: Option<String>,
     #[serde(rename = "current_limit_A")]
@@ -152,7 +161,7 @@ struct RawCoils {
 }
 
 #[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawCoilPair {
     radius_mm: Option<f64>,
     separation_mm: Option<f64>,
@@ -178,7 +187,6 @@ pub fn parse_problem(file: &Path, text: &str) -> Result<Problem, InputError> {
 }
 
 fn convert(check: &mut Checker, raw: RawProblem, stem: String) -> Option<Problem> {
-    check_format(check, raw.format);
     let workspace = Workspace {
         width: check
             .positive("workspace.width_mm", raw.workspace.width_mm)
@@ -205,67 +213,69 @@ fn convert(check: &mut Checker, raw: RawProblem, stem: String) -> Option<Problem
         .and_then(|f| check.point("final_place.centre_mm", f.centre_mm));
 
     // Places: inside the workspace, outside every obstacle.
-    let mut place = |field: String, p: Point| {
-        if workspace.width.is_finite()
-            && workspace.height.is_finite()
-            && !workspace.contains(p, 0.0)
-        {
-            check.fail(
-                &field,
-                format!(
-                    "({}, {}) lies outside the {} x {} mm workspace",
-                    p.x, p.y, workspace.width, workspace.height
-                ),
-            );
-        }
-        if let Some(o) = obstacles.iter().find(|o| o.polygon.contains(p)) {
-            check.fail(
-                &field,
-                format!("({}, {}) lies inside obstacle '{}'", p.x, p.y, o.name),
-            );
-        }
+    let place = |check: &mut Checker, field: &str, what: &str, p: Point| {
+        check_place(check, &workspace, &obstacles, field, what, p)
     };
     for (i, slot) in slots.iter().enumerate() {
         if let Some(p) = slot.start {
-            place(format!("swarm.robot[{i}].start_mm"), p);
+            place(check, &format!("swarm.robot[{i}].start_mm"), "", p);
         }
     }
     match &targets {
         Some(Targets::Points(points)) => {
             for (i, &p) in points.iter().enumerate() {
-                place(format!("targets.points_mm[{i}]"), p);
+                place(check, &format!("targets.points_mm[{i}]"), "", p);
             }
         }
-        Some(Targets::Pattern(pat))
-            if pat.centre.is_fixed() && pat.radius.is_fixed() && pat.rotation_deg.is_fixed() =>
-        {
-            let c = Point::new(pat.centre.x.min, pat.centre.y.min);
-            for (k, p) in pat
-                .shape
-                .vertices(c, pat.radius.min, pat.rotation_deg.min)
-                .into_iter()
-                .enumerate()
-            {
-                place(format!("targets.pattern (vertex {k})"), p);
+        Some(Targets::Pattern(pat)) => {
+            let c = &pat.centre;
+            let (hw, hh) = (workspace.width / 2.0, workspace.height / 2.0);
+            if pat.centre.is_fixed() && pat.radius.is_fixed() && pat.rotation_deg.is_fixed() {
+                let centre = Point::new(c.x.min, c.y.min);
+                let vertices = pat
+                    .shape
+                    .vertices(centre, pat.radius.min, pat.rotation_deg.min);
+                for (k, p) in vertices.into_iter().enumerate() {
+                    place(
+                        check,
+                        "targets.pattern.centre_mm",
+                        &format!("vertex {k} at "),
+                        p,
+                    );
+                }
+            } else if c.x.max < -hw || c.x.min > hw || c.y.max < -hh || c.y.min > hh {
+                check.fail(
+                    "targets.pattern.centre_mm",
+                    "lies wholly outside the workspace",
+                );
             }
-        }
-        _ => {}
-    }
-    if let Some(c) = final_place {
-        place("final_place.centre_mm".into(), c);
-    }
-    match start_region {
-        Some(StartRegion::Rectangle { min, max }) => {
-            place("start_region.min_mm".into(), min);
-            place("start_region.max_mm".into(), max);
-        }
-        Some(StartRegion::Segment { from, to }) => {
-            place("start_region.from_mm".into(), from);
-            place("start_region.to_mm".into(), to);
+            if 2.0 * pat.radius.min > workspace.width.min(workspace.height) {
+                check.fail(
+                    "targets.pattern.radius_mm",
+                    format!(
+                        "a pattern of radius {} mm cannot fit in the workspace",
+                        pat.radius.min
+                    ),
+                );
+            }
         }
         None => {}
     }
-    if start_region.is_none() && slots.iter().any(|s| s.start.is_none()) {
+    if let Some(c) = final_place {
+        place(check, "final_place.centre_mm", "", c);
+    }
+    match start_region {
+        Some(StartRegion::Rectangle { min, max }) => {
+            place(check, "start_region.min_mm", "", min);
+            place(check, "start_region.max_mm", "", max);
+        }
+        Some(StartRegion::Segment { from, to }) => {
+            place(check, "start_region.from_mm", "", from);
+            place(check, "start_region.to_mm", "", to);
+        }
+        None => {}
+    }
+    if raw.start_region.is_none() && slots.iter().any(|s| s.start.is_none()) {
         check.fail(
             "start_region",
             "some robots have no start_mm, so a start region is needed to design their starts",
@@ -293,6 +303,32 @@ fn convert(check: &mut Checker, raw: RawProblem, stem: String) -> Option<Problem
     })
 }
 
+/// Refuse a place outside the workspace or inside an obstacle.
+fn check_place(
+    check: &mut Checker,
+    workspace: &Workspace,
+    obstacles: &[Obstacle],
+    field: &str,
+    what: &str,
+    p: Point,
+) {
+    if workspace.width.is_finite() && workspace.height.is_finite() && !workspace.contains(p, 0.0) {
+        check.fail(
+            field,
+            format!(
+                "{what}({}, {}) lies outside the {} x {} mm workspace",
+                p.x, p.y, workspace.width, workspace.height
+            ),
+        );
+    }
+    if let Some(o) = obstacles.iter().find(|o| o.polygon.contains(p)) {
+        check.fail(
+            field,
+            format!("{what}({}, {}) lies inside obstacle '{}'", p.x, p.y, o.name),
+        );
+    }
+}
+
 fn swarm(check: &mut Checker, raw: &RawSwarm) -> (Vec<RobotSlot>, Vec<InventoryItem>) {
     let default_design = raw.design.unwrap_or(Design::Secondary);
     let mut inventory = Vec::new();
@@ -315,6 +351,15 @@ fn swarm(check: &mut Checker, raw: &RawSwarm) -> (Vec<RobotSlot>, Vec<InventoryI
                     .join("/")
             ),
         };
+        if item.count > MAX_ROBOTS {
+            check.fail(
+                format!("{field}.count"),
+                format!(
+                    "{} is more than this build plans for ({MAX_ROBOTS})",
+                    item.count
+                ),
+            );
+        }
         if item.count == 0 {
             check.fail(format!("{field}.count"), "must be at least 1");
         }
@@ -362,7 +407,13 @@ fn swarm(check: &mut Checker, raw: &RawSwarm) -> (Vec<RobotSlot>, Vec<InventoryI
             start,
         });
     }
-    if let Some(count) = raw.count {
+    if let Some(count) = raw.count.filter(|&c| c > MAX_ROBOTS) {
+        check.fail(
+            "swarm.count",
+            format!("{count} robots is more than this build plans for ({MAX_ROBOTS})"),
+        );
+    }
+    if let Some(count) = raw.count.filter(|&c| c <= MAX_ROBOTS) {
         if !raw.robot.is_empty() {
             check.fail(
                 "swarm.count",
@@ -382,14 +433,22 @@ fn swarm(check: &mut Checker, raw: &RawSwarm) -> (Vec<RobotSlot>, Vec<InventoryI
             "has no robots: give [[swarm.robot]] entries or swarm.count",
         );
     }
-    let open = slots.iter().filter(|s| s.robot.is_none()).count();
-    let stock: usize = raw.inventory.iter().map(|i| i.count).sum();
-    if open > stock {
-        let field = if raw.inventory.is_empty() {
-            "swarm.inventory"
+    let open = raw
+        .robot
+        .iter()
+        .filter(|r| r.pivot_separation_mm.is_none())
+        .count()
+        + if raw.robot.is_empty() {
+            raw.count.unwrap_or(0)
         } else {
-            "swarm.inventory[].count"
+            0
         };
+    let stock = raw
+        .inventory
+        .iter()
+        .fold(0usize, |a, i| a.saturating_add(i.count));
+    if open > stock {
+        let field = "swarm.inventory";
         check.fail(field, format!("{open} robots need a pivot separation from the inventory, which holds only {stock}"));
     }
     (slots, inventory)
@@ -579,6 +638,23 @@ fn obstacles(check: &mut Checker, raw: &[RawObstacle], workspace: &Workspace) ->
             continue;
         }
         let polygon = Polygon::new(pts);
+        let v = &polygon.vertices;
+        if let Some(k) = (0..v.len()).find(|&k| v[k] == v[(k + 1) % v.len()]) {
+            check.fail(
+                format!("{field}.vertices_mm"),
+                format!("vertex {} repeats vertex {k}", (k + 1) % v.len()),
+            );
+            continue;
+        }
+        if v.iter()
+            .all(|&p| crate::geometry::cross(v[0], v[1], p) == 0.0)
+        {
+            check.fail(
+                format!("{field}.vertices_mm"),
+                "the polygon has no area (its vertices are collinear)",
+            );
+            continue;
+        }
         if let Some((a, b)) = polygon.self_intersection() {
             check.fail(
                 format!("{field}.vertices_mm"),
@@ -685,35 +761,63 @@ fn coils(check: &mut Checker, raw: &RawCoils) -> Option<CoilSystem> {
     }
     let base = CoilSystem::paper();
     let current_limit_a = match raw.current_limit_a {
-        Some(v) => check.positive("coils.current_limit_A", v)?,
-        None => base.current_limit_a,
+        Some(v) => check.positive("coils.current_limit_A", v),
+        None => Some(base.current_limit_a),
     };
+    let limit = current_limit_a.unwrap_or(base.current_limit_a);
     // Default turns: enough for 10 mT at the current limit.
     let mut axes = base.axes.map(|a| CoilPair {
-        turns: CoilPair::turns_for(a.radius_mm, a.separation_mm, 10.0, current_limit_a),
+        turns: CoilPair::turns_for(a.radius_mm, a.separation_mm, 10.0, limit),
         ..a
     });
+    let mut ok = true;
     for (k, (name, pair)) in [("x", &raw.x), ("y", &raw.y), ("z", &raw.z)]
         .into_iter()
         .enumerate()
     {
-        let Some(pair) = pair else { continue };
+        let default = axes[k];
+        let pair = pair.as_ref();
         let mut get = |key: &str, v: Option<f64>, default: f64| match v {
             Some(v) => check.positive(&format!("coils.{name}.{key}"), v),
             None => Some(default),
         };
-        let radius_mm = get("radius_mm", pair.radius_mm, axes[k].radius_mm)?;
-        let separation_mm = get("separation_mm", pair.separation_mm, axes[k].separation_mm)?;
-        let turns = match pair.turns {
-            Some(t) => check.positive(&format!("coils.{name}.turns"), t)?,
-            None => CoilPair::turns_for(radius_mm, separation_mm, 10.0, current_limit_a),
+        let radius_mm = get(
+            "radius_mm",
+            pair.and_then(|p| p.radius_mm),
+            default.radius_mm,
+        );
+        let separation_mm = get(
+            "separation_mm",
+            pair.and_then(|p| p.separation_mm),
+            default.separation_mm,
+        );
+        let (Some(radius_mm), Some(separation_mm)) = (radius_mm, separation_mm) else {
+            ok = false;
+            continue;
+        };
+        let turns = match pair.and_then(|p| p.turns) {
+            Some(t) => check.positive(&format!("coils.{name}.turns"), t),
+            None => Some(CoilPair::turns_for(radius_mm, separation_mm, 10.0, limit)),
+        };
+        let Some(turns) = turns else {
+            ok = false;
+            continue;
         };
         axes[k] = CoilPair {
             radius_mm,
             separation_mm,
             turns,
         };
+        let constant = axes[k].field_constant_mt_per_a();
+        if !(turns.is_finite() && constant.is_finite() && constant > 0.0) {
+            check.fail(
+                format!("coils.{name}"),
+                "radius, separation and current limit give no usable field constant",
+            );
+            ok = false;
+        }
     }
+    let current_limit_a = current_limit_a.filter(|_| ok)?;
     Some(CoilSystem {
         axes,
         current_limit_a,

@@ -1,6 +1,6 @@
 //! The schedule file format read by `magswarm simulate` (see problems/README.md).
 
-use super::{check_format, deserialize, read, Checker, InputError, RawRobot, RobotBody};
+use super::{deserialize, read, Checker, InputError, RawRobot, RobotBody, MAX_STEPS};
 use crate::motion::{PivotEnd, Primitive, Schedule, TumbleSense};
 use crate::robot::{Design, Robot};
 use crate::sim::{Point, SwarmState};
@@ -9,9 +9,10 @@ use std::collections::HashSet;
 use std::path::Path;
 
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawSchedule {
-    format: u32,
+    #[serde(rename = "format")]
+    _format: u32,
     #[serde(default)]
     heading_deg: f64,
     step_rate_hz: Option<f64>,
@@ -22,7 +23,7 @@ struct RawSchedule {
 }
 
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table")]
 struct RawStep {
     pivot: Option<PivotEnd>,
     walk: Option<PivotEnd>,
@@ -57,7 +58,6 @@ pub fn parse_schedule(file: &Path, text: &str) -> Result<ScheduleFile, InputErro
 }
 
 fn convert(check: &mut Checker, raw: RawSchedule) -> Option<ScheduleFile> {
-    check_format(check, raw.format);
     let heading_deg = check.finite("heading_deg", raw.heading_deg);
     let rate = match raw.step_rate_hz {
         Some(r) => check.positive("step_rate_hz", r),
@@ -72,7 +72,9 @@ fn convert(check: &mut Checker, raw: RawSchedule) -> Option<ScheduleFile> {
     let mut positions = Vec::new();
     for (i, r) in raw.robot.iter().enumerate() {
         let field = format!("robot[{i}]");
-        if !names.insert(r.name.clone()) {
+        if r.name.trim().is_empty() {
+            check.fail(format!("{field}.name"), "must not be empty");
+        } else if !names.insert(r.name.clone()) {
             check.fail(
                 format!("{field}.name"),
                 format!("duplicate robot name '{}'", r.name),
@@ -116,6 +118,13 @@ fn convert(check: &mut Checker, raw: RawSchedule) -> Option<ScheduleFile> {
     let default_duration = 1.0 / rate.unwrap_or(2.0);
     let mut schedule = Schedule::new();
     for (i, s) in raw.step.iter().enumerate() {
+        if schedule.len() > MAX_STEPS {
+            check.fail(
+                format!("step[{i}]"),
+                format!("the schedule holds more than {MAX_STEPS} steps"),
+            );
+            break;
+        }
         step(
             check,
             &format!("step[{i}]"),
@@ -187,6 +196,13 @@ fn step(
             match s.steps {
                 Some(0) | None => {
                     check.fail(format!("{field}.steps"), "a walk needs steps >= 1");
+                    None
+                }
+                Some(n) if n > MAX_STEPS => {
+                    check.fail(
+                        format!("{field}.steps"),
+                        format!("{n} steps is more than a schedule may hold ({MAX_STEPS})"),
+                    );
                     None
                 }
                 Some(n) => Some(n),
