@@ -11,9 +11,13 @@ pub mod export;
 pub mod geometry;
 pub mod input;
 pub mod motion;
+pub mod plan;
 pub mod problem;
+pub mod report;
 pub mod robot;
 pub mod sim;
+pub mod solver;
+pub mod verify;
 
 pub use input::{load_problem, load_schedule, InputError};
 pub use motion::{PivotEnd, Primitive, Schedule, Step, TumbleSense};

@@ -1,7 +1,7 @@
 //! The `magswarm` command: a thin layer over the library.
 
 use clap::{Parser, Subcommand};
-use magswarm::{controllability, export, input, sim::Simulator};
+use magswarm::{controllability, export, input, plan, report, sim::Simulator};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -36,11 +36,28 @@ enum Command {
         #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=10_000))]
         samples_per_step: u32,
     },
+    /// Plan problem files (or folders of them) and verify every plan by simulation.
+    Solve {
+        /// Problem files or folders.
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+        /// Planner: leader, relaxed or exact (default: the file's `planner`, else relaxed).
+        #[arg(long)]
+        planner: Option<String>,
+        /// Output format of the summary.
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
     /// Print the swarm's input matrix and its rank for a problem file's robots.
     Controllability {
         /// Problem file.
         file: PathBuf,
     },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Format {
+    Text,
 }
 
 /// Everything that can make a command fail, mapped to exit codes in `exit_code`.
@@ -56,11 +73,13 @@ enum Failure {
     Usage(String),
     #[error("{0} of {1} files refused")]
     Refused(usize, usize),
+    #[error("{0} of {1} problems not solved")]
+    Unsolved(usize, usize),
 }
 
 fn exit_code(failure: &Failure) -> u8 {
     match failure {
-        Failure::Input(_) | Failure::Refused(..) => 1,
+        Failure::Input(_) | Failure::Refused(..) | Failure::Unsolved(..) => 1,
         Failure::Usage(_) => 2,
         Failure::Sim(_) => 3,
         Failure::Export(_) => 4,
@@ -76,6 +95,11 @@ fn main() -> ExitCode {
             out,
             samples_per_step,
         } => simulate(&schedule, out.as_deref(), samples_per_step as usize),
+        Command::Solve {
+            paths,
+            planner,
+            format,
+        } => solve(&paths, planner.as_deref(), format),
         Command::Controllability { file } => controllability(&file),
     };
     match result {
@@ -141,6 +165,51 @@ fn check(paths: &[PathBuf]) -> Result<(), Failure> {
     }
     if refused > 0 {
         return Err(Failure::Refused(refused, files.len()));
+    }
+    Ok(())
+}
+
+fn solve(paths: &[PathBuf], planner: Option<&str>, _format: Format) -> Result<(), Failure> {
+    if let Some(name) = planner {
+        if plan::planner(name).is_none() {
+            return Err(Failure::Usage(format!(
+                "unknown planner '{name}' (known: {})",
+                plan::PLANNERS.join(", ")
+            )));
+        }
+    }
+    let mut files = Vec::new();
+    for p in paths {
+        collect_toml(p, &mut files)?;
+    }
+    files.retain(|f| !is_schedule(f));
+    let mut unsolved = 0;
+    for file in &files {
+        let problem = match input::load_problem(file) {
+            Ok(p) => p,
+            Err(e) => {
+                unsolved += 1;
+                eprintln!("refused {e}");
+                continue;
+            }
+        };
+        let name = planner.or(problem.planner.as_deref()).unwrap_or("relaxed");
+        let Some(p) = plan::planner(name) else {
+            unsolved += 1;
+            eprintln!("{}: planner: unknown planner '{name}'", file.display());
+            continue;
+        };
+        let report = plan::solve(&problem, p.as_ref());
+        if !matches!(
+            report.status,
+            plan::Status::Solved | plan::Status::Approximate
+        ) {
+            unsolved += 1;
+        }
+        print!("{}", report::text(&report));
+    }
+    if unsolved > 0 {
+        return Err(Failure::Unsolved(unsolved, files.len()));
     }
     Ok(())
 }

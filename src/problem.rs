@@ -167,6 +167,16 @@ impl Targets {
     }
 }
 
+/// Whether the planner may choose which robot takes which target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Assignment {
+    /// Robot k (in file order) takes target k.
+    Fixed,
+    /// The planner assigns robots to targets.
+    Free,
+}
+
 /// An obstacle: a simple polygon robots' footprints must not touch.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Obstacle {
@@ -283,6 +293,8 @@ pub struct Problem {
     pub heading_deg: f64,
     pub start_region: Option<StartRegion>,
     pub targets: Targets,
+    /// Who takes which target (default: free for patterns, fixed for explicit points).
+    pub assignment: Assignment,
     /// Centre of the pattern after tumbling carries it to its final place, if required.
     pub final_place: Option<Point>,
     pub obstacles: Vec<Obstacle>,

@@ -3,8 +3,8 @@
 use super::{deserialize, read, Checker, InputError, OneOrMany, RawRobot, RobotBody, MAX_ROBOTS};
 use crate::geometry::Polygon;
 use crate::problem::{
-    CoilPair, CoilSystem, Interval, InventoryItem, Limits, Obstacle, Pattern, Problem, Region2,
-    RobotSlot, Shape, StartRegion, Targets, Workspace,
+    Assignment, CoilPair, CoilSystem, Interval, InventoryItem, Limits, Obstacle, Pattern, Problem,
+    Region2, RobotSlot, Shape, StartRegion, Targets, Workspace,
 };
 use crate::robot::Design;
 use crate::sim::Point;
@@ -90,6 +90,7 @@ struct RawStartRegion {
 struct RawTargets {
     points_mm: Option<Vec<[f64; 2]>>,
     pattern: Option<RawPattern>,
+    assignment: Option<Assignment>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -295,6 +296,14 @@ fn convert(check: &mut Checker, raw: RawProblem, stem: String) -> Option<Problem
         inventory,
         heading_deg,
         start_region,
+        assignment: raw
+            .targets
+            .assignment
+            .unwrap_or(if raw.targets.pattern.is_some() {
+                Assignment::Free
+            } else {
+                Assignment::Fixed
+            }),
         targets: targets?,
         final_place,
         obstacles,

@@ -1,0 +1,145 @@
+//! `exact`: every discrete choice (kinds for open slots within the inventory, and the
+//! assignment of slots to vertices), each with the continuous solve; the reference that
+//! measures the relaxation's gap.
+
+use super::choices::{self, assignment_is_free, open_slots};
+use super::continuous::{self, Choice, Continuous, ContinuousFailure, EXACT_ERROR_SQ};
+use super::instance::Instance;
+use super::{Candidate, PlanError, Planner};
+
+/// Settings of the exact planner.
+#[derive(Debug, Clone)]
+pub struct Exact {
+    /// Most discrete choices enumerated; beyond it the best found is returned, marked as cut.
+    pub max_choices: usize,
+}
+
+impl Default for Exact {
+    fn default() -> Self {
+        Exact {
+            max_choices: 50_000,
+        }
+    }
+}
+
+/// Every discrete choice of `inst`, at most `limit`; the flag says whether the list is whole.
+pub fn all_choices(inst: &Instance, limit: usize) -> (Vec<Choice>, bool) {
+    let n = inst.n();
+    let counts: Vec<usize> = inst.kinds.iter().map(|k| k.count).collect();
+    let kinds = choices::kind_sequences(&counts, open_slots(inst).len(), limit + 1);
+    let perms = if assignment_is_free(inst) {
+        choices::permutations(n, limit + 1)
+    } else {
+        vec![(0..n).collect()]
+    };
+    let mut out = Vec::new();
+    'outer: for perm in &perms {
+        for ks in &kinds {
+            if out.len() > limit {
+                break 'outer;
+            }
+            out.push(choices::choice(inst, ks, perm.clone()));
+        }
+    }
+    let whole = out.len() <= limit;
+    out.truncate(limit);
+    (out, whole)
+}
+
+/// The best of `choices` by (least error, then least time); the flag tells whether every
+/// continuous solve was convex (so the best is a true optimum).
+pub fn best_of(
+    inst: &Instance,
+    choices: &[Choice],
+) -> Result<(Choice, Continuous, bool), PlanError> {
+    let mut errors = Vec::with_capacity(choices.len());
+    let mut reason = None;
+    for c in choices {
+        match continuous::min_error(inst, c) {
+            Ok(e) => errors.push(Some(e)),
+            Err(ContinuousFailure::Infeasible(why)) | Err(ContinuousFailure::Solver(why)) => {
+                reason.get_or_insert(why);
+                errors.push(None);
+            }
+        }
+    }
+    let best_error = errors
+        .iter()
+        .flatten()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
+    if !best_error.is_finite() {
+        return Err(PlanError::Infeasible(
+            reason.unwrap_or_else(|| "no discrete choice is feasible".into()),
+        ));
+    }
+    let bound = if best_error <= EXACT_ERROR_SQ {
+        0.0
+    } else {
+        best_error
+    };
+    let tolerance = bound * 1e-6 + EXACT_ERROR_SQ;
+    let mut best: Option<(Choice, Continuous)> = None;
+    let mut convex = true;
+    for (c, e) in choices.iter().zip(&errors) {
+        let Some(e) = e else { continue };
+        if *e > bound + tolerance {
+            continue;
+        }
+        if let Ok(sol) = continuous::min_time(inst, c, bound) {
+            convex &= sol.convex;
+            if best
+                .as_ref()
+                .is_none_or(|(_, b)| sol.time_steps < b.time_steps)
+            {
+                best = Some((c.clone(), sol));
+            }
+        }
+    }
+    let (choice, sol) = best.ok_or_else(|| {
+        PlanError::Failed("the least-error choices have no feasible time solve".into())
+    })?;
+    Ok((choice, sol, convex))
+}
+
+impl Planner for Exact {
+    fn name(&self) -> &'static str {
+        "exact"
+    }
+
+    fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
+        if open_slots(inst).len() > inst.kinds.iter().map(|k| k.count).sum::<usize>() {
+            return Err(PlanError::Infeasible(
+                "more robots need a pivot separation than the inventory holds".into(),
+            ));
+        }
+        let (choices, whole) = all_choices(inst, self.max_choices);
+        let (choice, sol, convex) = best_of(inst, &choices)?;
+        let mut notes = Vec::new();
+        if !whole {
+            notes.push(format!(
+                "enumeration cut at {} discrete choices: not a proven optimum",
+                self.max_choices
+            ));
+        }
+        if !convex {
+            notes.push(
+                "some continuous solves linearised non-convex constraints: not a proven optimum"
+                    .into(),
+            );
+        }
+        let optimal = whole && convex;
+        let lower_bound = optimal.then_some(if sol.error_sq > 0.0 {
+            sol.error_sq
+        } else {
+            sol.time_steps
+        });
+        Ok(Candidate {
+            choice,
+            continuous: sol,
+            lower_bound,
+            optimal,
+            notes,
+        })
+    }
+}

@@ -1,0 +1,154 @@
+//! A problem lowered for planning: unit pattern, pose bounds, slots, kinds, limits.
+
+use crate::problem::{
+    Assignment, Interval, InventoryItem, Limits, Obstacle, Problem, Region2, RobotSlot,
+    StartRegion, Targets, Workspace,
+};
+use crate::robot::Robot;
+use crate::sim::{heading_vector, Point};
+
+/// What the planners work on. Final target of the robot taking vertex k:
+/// `c + M(m) v_k`, with `c` the pattern's final centre and `M(m)` the similarity
+/// `[[m_x, -m_y], [m_y, m_x]]` (scale |m|, rotation angle(m)).
+#[derive(Debug, Clone)]
+pub struct Instance {
+    pub name: String,
+    pub slots: Vec<RobotSlot>,
+    pub kinds: Vec<InventoryItem>,
+    /// Unit pattern (for explicit points: the points themselves, or their offsets from their
+    /// centroid when a final place is given).
+    pub vertices: Vec<Point>,
+    /// Bounds of the final centre `c` (already met with the workspace).
+    pub centre: Region2,
+    /// Bounds of the formation's centre (`c - t B`) when a final place fixes `c`.
+    pub formation_centre: Option<Region2>,
+    pub radius: Interval,
+    pub rotation_deg: Interval,
+    pub assignment_free: bool,
+    pub start_region: Option<StartRegion>,
+    pub workspace: Workspace,
+    pub limits: Limits,
+    pub heading_deg: f64,
+    pub obstacles: Vec<Obstacle>,
+}
+
+fn clip(range: Interval, half: f64) -> Interval {
+    Interval {
+        min: range.min.max(-half),
+        max: range.max.min(half),
+    }
+}
+
+impl Instance {
+    pub fn new(problem: &Problem) -> Self {
+        let ws = problem.workspace;
+        let within = |r: Region2| Region2 {
+            x: clip(r.x, ws.width / 2.0),
+            y: clip(r.y, ws.height / 2.0),
+        };
+        let (vertices, centre, radius, rotation_deg) = match &problem.targets {
+            Targets::Pattern(p) => {
+                let v = p.shape.vertices(Point::zeros(), 1.0, 0.0);
+                (v, p.centre, p.radius, p.rotation_deg)
+            }
+            Targets::Points(points) => {
+                let fixed = Interval::fixed;
+                match problem.final_place {
+                    Some(_) => {
+                        let mean = points.iter().sum::<Point>() / points.len() as f64;
+                        let offsets = points.iter().map(|p| p - mean).collect();
+                        (offsets, Region2::fixed(mean), fixed(1.0), fixed(0.0))
+                    }
+                    None => (
+                        points.clone(),
+                        Region2::fixed(Point::zeros()),
+                        fixed(1.0),
+                        fixed(0.0),
+                    ),
+                }
+            }
+        };
+        let (centre, formation_centre) = match problem.final_place {
+            Some(f) => {
+                let formation =
+                    matches!(problem.targets, Targets::Pattern(_)).then(|| within(centre));
+                (Region2::fixed(f), formation)
+            }
+            None if matches!(problem.targets, Targets::Points(_))
+                && problem.final_place.is_none() =>
+            {
+                (centre, None)
+            }
+            None => (within(centre), None),
+        };
+        Instance {
+            name: problem.name.clone(),
+            slots: problem.slots.clone(),
+            kinds: problem.inventory.clone(),
+            vertices,
+            centre,
+            formation_centre,
+            radius,
+            rotation_deg,
+            assignment_free: problem.assignment == Assignment::Free,
+            start_region: problem.start_region,
+            workspace: ws,
+            limits: problem.limits,
+            heading_deg: problem.heading_deg,
+            obstacles: problem.obstacles.clone(),
+        }
+    }
+
+    pub fn n(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Whether every slot's start is given.
+    pub fn starts_given(&self) -> bool {
+        self.slots.iter().all(|s| s.start.is_some())
+    }
+
+    /// Whether the pattern's scale and rotation are both fixed.
+    pub fn pose_fixed(&self) -> bool {
+        self.radius.is_fixed() && self.rotation_deg.is_fixed()
+    }
+
+    /// Final target of vertex `k` for pose (`c`, `m`).
+    pub fn target(&self, k: usize, c: Point, m: Point) -> Point {
+        let v = self.vertices[k];
+        c + Point::new(m.x * v.x - m.y * v.y, m.y * v.x + m.x * v.y)
+    }
+
+    /// The pose vector `m` of a scale and rotation.
+    pub fn pose(radius: f64, rotation_deg: f64) -> Point {
+        radius * heading_vector(rotation_deg)
+    }
+
+    /// Smallest distance between two vertices of the unit pattern.
+    pub fn min_vertex_spacing(&self) -> f64 {
+        let v = &self.vertices;
+        let mut best = f64::INFINITY;
+        for i in 0..v.len() {
+            for j in i + 1..v.len() {
+                best = best.min((v[i] - v[j]).norm());
+            }
+        }
+        best
+    }
+
+    /// Distance a unit robot's centre strays from the chord of a pivot walk at the largest
+    /// sweep: the sagitta of one step's arc, (1 - cos(theta_max / 2)) / 2.
+    pub fn zigzag(&self) -> f64 {
+        0.5 * (1.0 - (self.limits.sweep_max_deg / 2.0).to_radians().cos())
+    }
+
+    /// Pivot steps per unit of pivot displacement at the largest sweep.
+    pub fn pivot_cost(&self) -> f64 {
+        1.0 / (self.limits.sweep_max_deg / 2.0).to_radians().sin()
+    }
+
+    /// Half the footprint's diagonal: how far a robot reaches from its centre at any heading.
+    pub fn reach(robot: &Robot) -> f64 {
+        0.5 * robot.footprint.length.hypot(robot.footprint.width)
+    }
+}

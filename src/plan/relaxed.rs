@@ -1,0 +1,658 @@
+//! `relaxed`: a convex relaxation of the discrete choices, rounded and repaired.
+//!
+//! Which kind fills an open slot enters the final positions as `s_i A`, bilinear in the choice
+//! and in A; which vertex a slot takes enters as `M(m) v_k`, bilinear in the assignment and in
+//! the pose m. Both are made convex the same way: the direction of A (and of m) is confined to
+//! a sector, where it is a nonnegative combination `a1 u1 + a2 u2` of the sector's edges, and
+//! the products of the choice weights with a1 and a2 become variables of their own
+//! (`mu_ij = lambda_ij a1`, the perspective of the Birkhoff polytope). Every discrete choice is
+//! feasible in the sector holding its A (and m), so the least objective over the sectors is a
+//! lower bound over all choices. The best sectors' weights are rounded (Hungarian method),
+//! the continuous part is re-solved for the rounded choice (the repair), and pairwise swaps
+//! improve it while they help.
+
+use super::choices::{self, assignment_is_free, kind_columns, open_slots};
+use super::continuous::{self, Choice, Continuous, EXACT_ERROR_SQ};
+use super::instance::Instance;
+use super::{Candidate, PlanError, Planner};
+use crate::problem::StartRegion;
+use crate::sim::{heading_vector, Point};
+use crate::solver::{Linear, Program, SolveStatus};
+
+/// Settings of the relaxed planner.
+#[derive(Debug, Clone)]
+pub struct Relaxed {
+    /// Sectors the full circle of directions is split into (each < 180 degrees).
+    pub sectors: usize,
+    /// Sectors whose solutions are rounded and repaired.
+    pub rounded: usize,
+    /// Most continuous re-solves spent on pairwise swaps.
+    pub swap_budget: usize,
+}
+
+impl Default for Relaxed {
+    fn default() -> Self {
+        Relaxed {
+            sectors: 8,
+            rounded: 2,
+            swap_budget: 40,
+        }
+    }
+}
+
+/// One sector's relaxed solution.
+struct Relaxation {
+    /// Least squared error in the sector (zero when the starts are designed).
+    error_sq: f64,
+    /// Least time (steps) in the sector, when it reaches the targets exactly.
+    time: Option<f64>,
+    /// Weight of kind j in open slot o.
+    kind_weights: Vec<Vec<f64>>,
+    /// Weight of vertex k for slot i.
+    vertex_weights: Vec<Vec<f64>>,
+}
+
+#[derive(Clone, Copy)]
+enum Goal {
+    Error,
+    Time,
+}
+
+struct Sector {
+    u1: Point,
+    u2: Point,
+}
+
+fn sectors(from_deg: f64, to_deg: f64, count: usize) -> Vec<Sector> {
+    let width = (to_deg - from_deg) / count as f64;
+    (0..count)
+        .map(|k| Sector {
+            u1: heading_vector(from_deg + width * k as f64),
+            u2: heading_vector(from_deg + width * (k + 1) as f64),
+        })
+        .collect()
+}
+
+/// The relaxation program for one sector of A (when kinds are open) and one of m (when the
+/// assignment is free under a free pose).
+fn relax(
+    inst: &Instance,
+    goal: Goal,
+    sa: Option<&Sector>,
+    sm: Option<(&Sector, f64)>,
+) -> Option<Relaxation> {
+    let n = inst.n();
+    let open = open_slots(inst);
+    let kinds = &inst.kinds;
+    let assign = assignment_is_free(inst);
+    let mut prog = Program::new();
+    let a = prog.add_vars(2);
+    let b = prog.add_vars(2);
+    let b0 = prog.add_vars(2);
+    let ta = prog.add_vars(1);
+    let tb = prog.add_vars(1);
+    let tb0 = prog.add_vars(1);
+    let c = prog.add_vars(2);
+    let m = prog.add_vars(2);
+    let p = prog.add_vars(2 * n);
+    let e = prog.add_vars(2 * n);
+    prog.norm_le(
+        (vec![(ta, 1.0)], 0.0),
+        vec![(vec![(a, 1.0)], 0.0), (vec![(a + 1, 1.0)], 0.0)],
+    );
+    prog.norm_le(
+        (vec![(tb, 1.0)], 0.0),
+        vec![(vec![(b, 1.0)], 0.0), (vec![(b + 1, 1.0)], 0.0)],
+    );
+    prog.norm_le(
+        (vec![(tb0, 1.0)], 0.0),
+        vec![(vec![(b0, 1.0)], 0.0), (vec![(b0 + 1, 1.0)], 0.0)],
+    );
+    match goal {
+        Goal::Error => (0..2 * n).for_each(|k| prog.square_cost(e + k, 1.0)),
+        Goal::Time => {
+            prog.cost(ta, inst.pivot_cost());
+            prog.cost(tb, 1.0);
+            prog.cost(tb0, 1.0);
+            (0..2 * n).for_each(|k| prog.eq(vec![(e + k, 1.0)], 0.0));
+        }
+    }
+    // A in its sector, with the kind weights' perspective.
+    let mut mu = Vec::new();
+    if let Some(s) = sa {
+        let a12 = prog.add_vars(2);
+        prog.ge(vec![(a12, 1.0)], 0.0);
+        prog.ge(vec![(a12 + 1, 1.0)], 0.0);
+        prog.eq(vec![(a, 1.0), (a12, -s.u1.x), (a12 + 1, -s.u2.x)], 0.0);
+        prog.eq(vec![(a + 1, 1.0), (a12, -s.u1.y), (a12 + 1, -s.u2.y)], 0.0);
+        for _ in &open {
+            let first = prog.add_vars(2 * kinds.len());
+            for v in first..first + 2 * kinds.len() {
+                prog.ge(vec![(v, 1.0)], 0.0);
+            }
+            for half in 0..2 {
+                let mut row: Linear = (0..kinds.len())
+                    .map(|j| (first + 2 * j + half, 1.0))
+                    .collect();
+                row.push((a12 + half, -1.0));
+                prog.eq(row, 0.0);
+            }
+            mu.push(first);
+        }
+        for (j, kind) in kinds.iter().enumerate() {
+            for half in 0..2 {
+                let mut row: Linear = mu.iter().map(|&f| (f + 2 * j + half, 1.0)).collect();
+                row.push((a12 + half, -(kind.count as f64)));
+                prog.le(row, 0.0);
+            }
+        }
+    }
+    // Vertex weights: plain doubly stochastic under a fixed pose; perspective under a free one.
+    let mut lam = Vec::new();
+    let fixed_m = inst
+        .pose_fixed()
+        .then(|| Instance::pose(inst.radius.min, inst.rotation_deg.min));
+    let mut m12 = None;
+    if assign {
+        if let Some((s, half_width)) = sm {
+            let v = prog.add_vars(2);
+            prog.ge(vec![(v, 1.0)], 0.0);
+            prog.ge(vec![(v + 1, 1.0)], 0.0);
+            prog.eq(vec![(m, 1.0), (v, -s.u1.x), (v + 1, -s.u2.x)], 0.0);
+            prog.eq(vec![(m + 1, 1.0), (v, -s.u1.y), (v + 1, -s.u2.y)], 0.0);
+            m12 = Some((v, s.u1, s.u2));
+            let mid = (s.u1 + s.u2).normalize();
+            prog.ge(
+                vec![(m, mid.x), (m + 1, mid.y)],
+                min_radius(inst) * half_width.to_radians().cos(),
+            );
+            prog.norm_le(
+                (Vec::new(), inst.radius.max),
+                vec![(vec![(m, 1.0)], 0.0), (vec![(m + 1, 1.0)], 0.0)],
+            );
+        }
+        let per = if m12.is_some() { 2 } else { 1 };
+        for _ in 0..n {
+            let first = prog.add_vars(per * n);
+            for v in first..first + per * n {
+                prog.ge(vec![(v, 1.0)], 0.0);
+            }
+            lam.push(first);
+        }
+        for h in 0..per {
+            let total = |prog: &mut Program, mut row: Linear| match m12 {
+                Some((v, _, _)) => {
+                    row.push((v + h, -1.0));
+                    prog.eq(row, 0.0);
+                }
+                None => prog.eq(row, 1.0),
+            };
+            for &row in &lam {
+                total(
+                    &mut prog,
+                    (0..n).map(|k| (row + per * k + h, 1.0)).collect(),
+                );
+            }
+            for k in 0..n {
+                total(
+                    &mut prog,
+                    (0..n).map(|i| (lam[i] + per * k + h, 1.0)).collect(),
+                );
+            }
+        }
+    }
+    if m12.is_none() {
+        pose_constraints(inst, &mut prog, m, fixed_m);
+    }
+    prog.bound(c, inst.centre.x.min, inst.centre.x.max);
+    prog.bound(c + 1, inst.centre.y.min, inst.centre.y.max);
+    let t_open = if open.is_empty() {
+        0.0
+    } else {
+        kinds.iter().map(|k| k.prototype.tumble_length).sum::<f64>() / kinds.len() as f64
+    };
+    if let Some(fc) = inst.formation_centre {
+        let t = (0..n)
+            .map(|i| {
+                inst.slots[i]
+                    .robot
+                    .as_ref()
+                    .map_or(t_open, |r| r.tumble_length)
+            })
+            .sum::<f64>()
+            / n as f64;
+        prog.bound_expr(vec![(c, 1.0), (b, -t)], fc.x.min, fc.x.max);
+        prog.bound_expr(vec![(c + 1, 1.0), (b + 1, -t)], fc.y.min, fc.y.max);
+    }
+    let reach_open = kinds
+        .iter()
+        .map(|k| Instance::reach(&k.prototype))
+        .fold(f64::INFINITY, f64::min);
+    for (i, slot) in inst.slots.iter().enumerate() {
+        let (reach, t) = match &slot.robot {
+            Some(r) => (Instance::reach(r), r.tumble_length),
+            None => (reach_open, t_open),
+        };
+        for axis in 0..2 {
+            // Pivot term of slot i on this axis.
+            let mut pivot: Linear = match (&slot.robot, open.iter().position(|&o| o == i)) {
+                (Some(r), _) => vec![(a + axis, r.primary_separation())],
+                (None, Some(o)) => {
+                    let s = sa.expect("open slots have an A sector");
+                    let mut row = Vec::new();
+                    for (j, kind) in kinds.iter().enumerate() {
+                        let sj = kind.prototype.primary_separation();
+                        let (c1, c2) = if axis == 0 {
+                            (s.u1.x, s.u2.x)
+                        } else {
+                            (s.u1.y, s.u2.y)
+                        };
+                        row.push((mu[o] + 2 * j, sj * c1));
+                        row.push((mu[o] + 2 * j + 1, sj * c2));
+                    }
+                    row
+                }
+                (None, None) => unreachable!("a slot without a robot is open"),
+            };
+            let mut row = vec![
+                (p + 2 * i + axis, 1.0),
+                (b + axis, t),
+                (b0 + axis, t),
+                (c + axis, -1.0),
+                (e + 2 * i + axis, -1.0),
+            ];
+            row.append(&mut pivot.clone());
+            // Target term.
+            if assign {
+                let per = if m12.is_some() { 2 } else { 1 };
+                for k in 0..n {
+                    let vk = inst.vertices[k];
+                    match (m12, fixed_m) {
+                        (Some((_, u1, u2)), _) => {
+                            for (h, w) in [(0usize, u1), (1, u2)] {
+                                let q =
+                                    Point::new(w.x * vk.x - w.y * vk.y, w.y * vk.x + w.x * vk.y);
+                                row.push((
+                                    lam[i] + per * k + h,
+                                    -(if axis == 0 { q.x } else { q.y }),
+                                ));
+                            }
+                        }
+                        (None, Some(mf)) => {
+                            let q =
+                                Point::new(mf.x * vk.x - mf.y * vk.y, mf.y * vk.x + mf.x * vk.y);
+                            row.push((lam[i] + k, -(if axis == 0 { q.x } else { q.y })));
+                        }
+                        (None, None) => return None,
+                    }
+                }
+            } else {
+                let vk = inst.vertices[i];
+                if axis == 0 {
+                    row.extend([(m, -vk.x), (m + 1, vk.y)]);
+                } else {
+                    row.extend([(m, -vk.y), (m + 1, -vk.x)]);
+                }
+            }
+            prog.eq(row, 0.0);
+            // Starts.
+            let px = p + 2 * i + axis;
+            match (slot.start, inst.start_region) {
+                (Some(s0), _) => prog.eq(vec![(px, 1.0)], if axis == 0 { s0.x } else { s0.y }),
+                (None, Some(StartRegion::Rectangle { min, max })) => {
+                    let half = if axis == 0 {
+                        inst.workspace.width
+                    } else {
+                        inst.workspace.height
+                    } / 2.0
+                        - reach;
+                    let (lo, hi) = if axis == 0 {
+                        (min.x, max.x)
+                    } else {
+                        (min.y, max.y)
+                    };
+                    prog.bound(px, lo.max(-half), hi.min(half));
+                }
+                (None, Some(StartRegion::Segment { from, to })) => {
+                    if axis == 0 {
+                        let d = to - from;
+                        let nrm = Point::new(-d.y, d.x);
+                        prog.eq(
+                            vec![(p + 2 * i, nrm.x), (p + 2 * i + 1, nrm.y)],
+                            nrm.dot(&from),
+                        );
+                        prog.bound_expr(
+                            vec![(p + 2 * i, d.x), (p + 2 * i + 1, d.y)],
+                            d.dot(&from),
+                            d.dot(&to),
+                        );
+                    }
+                }
+                (None, None) => {}
+            }
+            // Formation and final inside the workspace.
+            let half = if axis == 0 {
+                inst.workspace.width
+            } else {
+                inst.workspace.height
+            } / 2.0
+                - reach;
+            let pre = vec![(px, 1.0), (b0 + axis, t)];
+            let mut formation = pivot.clone();
+            formation.extend(pre.iter().cloned());
+            prog.bound_expr(pre, -half, half);
+            let mut fin = formation.clone();
+            fin.push((b + axis, t));
+            prog.bound_expr(formation, -half, half);
+            prog.bound_expr(fin, -half, half);
+            pivot.clear();
+        }
+    }
+    let sol = prog.solve();
+    if sol.status != SolveStatus::Solved {
+        return None;
+    }
+    let x = &sol.x;
+    let kind_weights = mu
+        .iter()
+        .map(|&f| {
+            (0..kinds.len())
+                .map(|j| x[f + 2 * j] + x[f + 2 * j + 1])
+                .collect()
+        })
+        .collect();
+    let per = if m12.is_some() { 2 } else { 1 };
+    let vertex_weights = lam
+        .iter()
+        .map(|&f| {
+            (0..n)
+                .map(|k| (0..per).map(|h| x[f + per * k + h]).sum())
+                .collect()
+        })
+        .collect();
+    let (error_sq, time) = match goal {
+        Goal::Error => ((0..2 * n).map(|k| x[e + k] * x[e + k]).sum(), None),
+        Goal::Time => (0.0, Some(inst.pivot_cost() * x[ta] + x[tb] + x[tb0])),
+    };
+    Some(Relaxation {
+        error_sq,
+        time,
+        kind_weights,
+        vertex_weights,
+    })
+}
+
+fn min_radius(inst: &Instance) -> f64 {
+    let spacing = inst.min_vertex_spacing();
+    let by_distance = if spacing.is_finite() && spacing > 0.0 {
+        inst.limits.min_distance_mm / spacing
+    } else {
+        0.0
+    };
+    inst.radius.min.max(by_distance)
+}
+
+/// Pose constraints on m when it enters linearly; the lower scale bound under a free rotation
+/// (non-convex) is dropped, which keeps the program a relaxation.
+fn pose_constraints(inst: &Instance, prog: &mut Program, m: usize, fixed: Option<Point>) {
+    if let Some(mf) = fixed {
+        prog.eq(vec![(m, 1.0)], mf.x);
+        prog.eq(vec![(m + 1, 1.0)], mf.y);
+        return;
+    }
+    let rot = inst.rotation_deg;
+    if rot.is_fixed() {
+        let u = heading_vector(rot.min);
+        prog.eq(vec![(m, -u.y), (m + 1, u.x)], 0.0);
+        prog.bound_expr(
+            vec![(m, u.x), (m + 1, u.y)],
+            min_radius(inst),
+            inst.radius.max,
+        );
+    } else {
+        prog.norm_le(
+            (Vec::new(), inst.radius.max),
+            vec![(vec![(m, 1.0)], 0.0), (vec![(m + 1, 1.0)], 0.0)],
+        );
+        if rot.max - rot.min < 180.0 {
+            let (u1, u2) = (heading_vector(rot.min), heading_vector(rot.max));
+            prog.ge(vec![(m, -u1.y), (m + 1, u1.x)], 0.0);
+            prog.ge(vec![(m, u2.y), (m + 1, -u2.x)], 0.0);
+        }
+    }
+}
+
+/// Round a relaxed solution to a discrete choice.
+fn round(inst: &Instance, r: &Relaxation) -> Choice {
+    let n = inst.n();
+    let columns = kind_columns(inst);
+    let kinds: Vec<usize> = if r.kind_weights.is_empty() {
+        Vec::new()
+    } else {
+        let w: Vec<Vec<f64>> = r
+            .kind_weights
+            .iter()
+            .map(|row| columns.iter().map(|&k| row[k]).collect())
+            .collect();
+        choices::assign_max(&w)
+            .into_iter()
+            .map(|col| columns[col])
+            .collect()
+    };
+    let vertex_of = if r.vertex_weights.is_empty() {
+        (0..n).collect()
+    } else {
+        choices::assign_max(&r.vertex_weights)
+    };
+    choices::choice(inst, &kinds, vertex_of)
+}
+
+/// Objective of a repaired choice: (squared error, time steps), lexicographic.
+fn evaluate(inst: &Instance, choice: &Choice) -> Option<Continuous> {
+    continuous::solve(inst, choice).ok()
+}
+
+fn better(a: &Continuous, b: &Continuous) -> bool {
+    let tol = EXACT_ERROR_SQ + 1e-6 * b.error_sq;
+    a.error_sq < b.error_sq - tol
+        || (a.error_sq <= b.error_sq + tol && a.time_steps < b.time_steps - 1e-9)
+}
+
+impl Planner for Relaxed {
+    fn name(&self) -> &'static str {
+        "relaxed"
+    }
+
+    fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
+        let n = inst.n();
+        let open = open_slots(inst);
+        if open.len() > inst.kinds.iter().map(|k| k.count).sum::<usize>() {
+            return Err(PlanError::Infeasible(
+                "more robots need a pivot separation than the inventory holds".into(),
+            ));
+        }
+        let assign = assignment_is_free(inst);
+        if open.is_empty() && !assign {
+            // No discrete choice: the continuous solve is the whole plan.
+            let choice = choices::choice(inst, &[], (0..n).collect());
+            let sol = continuous::solve(inst, &choice).map_err(|e| match e {
+                continuous::ContinuousFailure::Infeasible(w) => PlanError::Infeasible(w),
+                continuous::ContinuousFailure::Solver(w) => PlanError::Failed(w),
+            })?;
+            let lb = sol.convex.then_some(if sol.error_sq > 0.0 {
+                sol.error_sq
+            } else {
+                sol.time_steps
+            });
+            return Ok(Candidate {
+                choice,
+                continuous: sol,
+                lower_bound: lb,
+                optimal: lb.is_some(),
+                notes: Vec::new(),
+            });
+        }
+        // Sectors: of A's direction when kinds are open; of the pose when it is free and the
+        // assignment is too.
+        let a_sectors = if open.is_empty() {
+            vec![None]
+        } else {
+            sectors(0.0, 360.0, self.sectors)
+                .into_iter()
+                .map(Some)
+                .collect()
+        };
+        let rot = inst.rotation_deg;
+        let m_sectors: Vec<Option<(Sector, f64)>> = if assign && !inst.pose_fixed() {
+            let width = (rot.max - rot.min).min(360.0);
+            let count = if rot.is_fixed() {
+                1
+            } else {
+                ((width / (360.0 / self.sectors as f64)).ceil() as usize).max(1)
+            };
+            let (from, to) = if rot.is_fixed() {
+                (rot.min, rot.min)
+            } else {
+                (rot.min, rot.min + width)
+            };
+            sectors(from, to, count)
+                .into_iter()
+                .map(|s| Some((s, 0.5 * width / count as f64)))
+                .collect()
+        } else {
+            vec![None]
+        };
+        let starts_given = inst.slots.iter().any(|s| s.start.is_some());
+        let equal_tumbles = {
+            let ts: Vec<f64> = inst
+                .kinds
+                .iter()
+                .map(|k| k.prototype.tumble_length)
+                .collect();
+            open.is_empty() || ts.iter().all(|&t| (t - ts[0]).abs() < 1e-12)
+        };
+        let mut relaxations = Vec::new();
+        for sa in &a_sectors {
+            for sm in &m_sectors {
+                let sm_ref = sm.as_ref().map(|(s, h)| (s, *h));
+                let goal = if starts_given {
+                    Goal::Error
+                } else {
+                    Goal::Time
+                };
+                let Some(mut r) = relax(inst, goal, sa.as_ref(), sm_ref) else {
+                    continue;
+                };
+                if starts_given && r.error_sq <= EXACT_ERROR_SQ {
+                    // Exactly reachable in this sector: rank it by time.
+                    if let Some(t) = relax(inst, Goal::Time, sa.as_ref(), sm_ref) {
+                        r = t;
+                    }
+                }
+                relaxations.push(r);
+            }
+        }
+        if relaxations.is_empty() {
+            return Err(PlanError::Infeasible(
+                "the relaxation is infeasible: no choice of separations, assignment and pose meets the start region, workspace and pose bounds".into(),
+            ));
+        }
+        // Exact sectors first, by time; then by error.
+        relaxations.sort_by(|x, y| {
+            let key = |r: &Relaxation| (r.time.is_none(), r.time.unwrap_or(0.0), r.error_sq);
+            let (kx, ky) = (key(x), key(y));
+            kx.0.cmp(&ky.0)
+                .then(kx.1.total_cmp(&ky.1))
+                .then(kx.2.total_cmp(&ky.2))
+        });
+        // Lower bounds over all choices: the least error over the sectors, and, when some
+        // sector is exact, the least time among exact sectors.
+        let error_bound = relaxations
+            .iter()
+            .map(|r| r.error_sq)
+            .fold(f64::INFINITY, f64::min);
+        let time_bound = relaxations[0].time;
+        // Round and repair.
+        let mut best: Option<(Choice, Continuous)> = None;
+        for r in relaxations.iter().take(self.rounded) {
+            let choice = round(inst, r);
+            if let Some(sol) = evaluate(inst, &choice) {
+                if best.as_ref().is_none_or(|(_, b)| better(&sol, b)) {
+                    best = Some((choice, sol));
+                }
+            }
+        }
+        let (mut choice, mut sol) = best.ok_or_else(|| {
+            PlanError::Failed("no rounded choice has a feasible continuous part".into())
+        })?;
+        // Pairwise swaps, first improvement, within the budget.
+        let mut budget = self.swap_budget;
+        let mut improved = true;
+        while improved && budget > 0 {
+            improved = false;
+            'pairs: for i in 0..n {
+                for j in i + 1..n {
+                    let kinds_differ = inst.slots[i].robot.is_none()
+                        && inst.slots[j].robot.is_none()
+                        && choice.robots[i].pivot_separations != choice.robots[j].pivot_separations;
+                    let mut candidates = Vec::new();
+                    if kinds_differ {
+                        let mut c = choice.clone();
+                        let (ri, rj) = (c.robots[i].clone(), c.robots[j].clone());
+                        c.robots[i] = Robot {
+                            name: ri.name.clone(),
+                            ..rj
+                        };
+                        c.robots[j] = Robot {
+                            name: rj.name.clone(),
+                            ..ri
+                        };
+                        candidates.push(c);
+                    }
+                    if assign {
+                        let mut c = choice.clone();
+                        c.vertex_of.swap(i, j);
+                        candidates.push(c);
+                    }
+                    for c in candidates {
+                        if budget == 0 {
+                            break 'pairs;
+                        }
+                        budget -= 1;
+                        if let Some(s) = evaluate(inst, &c) {
+                            if better(&s, &sol) {
+                                choice = c;
+                                sol = s;
+                                improved = true;
+                                continue 'pairs;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let exact = sol.error_sq == 0.0;
+        let lower_bound = match (equal_tumbles, exact) {
+            (false, _) => None,
+            (true, true) => time_bound,
+            (true, false) => Some(error_bound),
+        };
+        let mut notes = Vec::new();
+        if !equal_tumbles {
+            notes.push("inventory kinds differ in tumble length: the relaxation uses their mean, so it proves no bound".into());
+        }
+        let optimal = lower_bound.is_some_and(|lb| {
+            let obj = if exact { sol.time_steps } else { sol.error_sq };
+            obj <= lb * (1.0 + 1e-6) + 1e-9
+        });
+        Ok(Candidate {
+            choice,
+            continuous: sol,
+            lower_bound,
+            optimal,
+            notes,
+        })
+    }
+}
+
+use crate::robot::Robot;

@@ -1,0 +1,248 @@
+//! A thin layer over Clarabel: build a conic program row by row, solve, map the status.
+//!
+//! Form: minimise 1/2 x'Px + q'x subject to rows of `A x + s = b`, `s` in the cones, kept in
+//! the order zero (equalities), nonnegative (`a'x <= b`), then second-order blocks.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+
+/// A linear expression: (variable index, coefficient) pairs.
+pub type Linear = Vec<(usize, f64)>;
+
+/// How a solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolveStatus {
+    /// Solved, to full or reduced accuracy.
+    Solved,
+    /// Clarabel certified the constraints infeasible.
+    Infeasible,
+    /// Clarabel certified the objective unbounded.
+    Unbounded,
+    /// Iteration or time limit, numerical trouble, or no progress.
+    Failed,
+}
+
+/// Outcome of one conic solve.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    pub status: SolveStatus,
+    pub x: Vec<f64>,
+    pub objective: f64,
+    /// Clarabel's own status, for reports.
+    pub detail: String,
+}
+
+/// A conic program under construction.
+#[derive(Debug, Clone, Default)]
+pub struct Program {
+    vars: usize,
+    q: Vec<f64>,
+    p: Vec<(usize, usize, f64)>,
+    zero: Vec<(Linear, f64)>,
+    nonneg: Vec<(Linear, f64)>,
+    /// Each block: rows (expression, constant) meaning `t = e0 + c0 >= ||(e_k + c_k)||`.
+    soc: Vec<Vec<(Linear, f64)>>,
+}
+
+impl Program {
+    pub fn new() -> Self {
+        Program::default()
+    }
+
+    /// Add `count` variables; returns the index of the first.
+    pub fn add_vars(&mut self, count: usize) -> usize {
+        let first = self.vars;
+        self.vars += count;
+        self.q.resize(self.vars, 0.0);
+        first
+    }
+
+    pub fn vars(&self) -> usize {
+        self.vars
+    }
+
+    /// Add `c * x[i]` to the linear objective.
+    pub fn cost(&mut self, i: usize, c: f64) {
+        self.q[i] += c;
+    }
+
+    /// Add `w * x[i]^2 / 2 * 2 = w x_i^2` to the objective.
+    pub fn square_cost(&mut self, i: usize, w: f64) {
+        self.p.push((i, i, 2.0 * w));
+    }
+
+    /// `expr == rhs`.
+    pub fn eq(&mut self, expr: Linear, rhs: f64) {
+        self.zero.push((expr, rhs));
+    }
+
+    /// `expr <= rhs`.
+    pub fn le(&mut self, expr: Linear, rhs: f64) {
+        self.nonneg.push((expr, rhs));
+    }
+
+    /// `expr >= rhs`.
+    pub fn ge(&mut self, expr: Linear, rhs: f64) {
+        self.le(expr.into_iter().map(|(i, c)| (i, -c)).collect(), -rhs);
+    }
+
+    /// `lo <= x[i] <= hi`.
+    pub fn bound(&mut self, i: usize, lo: f64, hi: f64) {
+        self.le(vec![(i, 1.0)], hi);
+        self.ge(vec![(i, 1.0)], lo);
+    }
+
+    /// `lo <= expr <= hi`.
+    pub fn bound_expr(&mut self, expr: Linear, lo: f64, hi: f64) {
+        self.le(expr.clone(), hi);
+        self.ge(expr, lo);
+    }
+
+    /// `||(parts)|| <= t`, each part and `t` an affine expression (linear, constant).
+    pub fn norm_le(&mut self, t: (Linear, f64), parts: Vec<(Linear, f64)>) {
+        let mut block = vec![t];
+        block.extend(parts);
+        self.soc.push(block);
+    }
+
+    /// Solve with Clarabel (quiet; faer's sparse LDL for large systems, QDLDL for small).
+    pub fn solve(&self) -> Solution {
+        let n = self.vars;
+        let (mut rows, mut cols, mut vals, mut b) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut push = |expr: &Linear, rhs: f64, sign: f64, b: &mut Vec<f64>| {
+            let r = b.len();
+            for &(j, c) in expr {
+                rows.push(r);
+                cols.push(j);
+                vals.push(sign * c);
+            }
+            b.push(rhs);
+        };
+        for (e, rhs) in &self.zero {
+            push(e, *rhs, 1.0, &mut b);
+        }
+        for (e, rhs) in &self.nonneg {
+            push(e, *rhs, 1.0, &mut b);
+        }
+        // Second-order cone: s = b - A x must lie in the cone, so s_k = e_k + c_k gives
+        // A = -e, b = c.
+        for block in &self.soc {
+            for (e, c) in block {
+                push(e, *c, -1.0, &mut b);
+            }
+        }
+        let mut cones: Vec<SupportedConeT<f64>> = Vec::new();
+        if !self.zero.is_empty() {
+            cones.push(SupportedConeT::ZeroConeT(self.zero.len()));
+        }
+        if !self.nonneg.is_empty() {
+            cones.push(SupportedConeT::NonnegativeConeT(self.nonneg.len()));
+        }
+        for block in &self.soc {
+            cones.push(SupportedConeT::SecondOrderConeT(block.len()));
+        }
+        let a = CscMatrix::new_from_triplets(b.len(), n, rows, cols, vals);
+        let (pi, pj, pv) = self
+            .p
+            .iter()
+            .map(|&(i, j, v)| if i <= j { (i, j, v) } else { (j, i, v) })
+            .fold(
+                (Vec::new(), Vec::new(), Vec::new()),
+                |mut acc, (i, j, v)| {
+                    acc.0.push(i);
+                    acc.1.push(j);
+                    acc.2.push(v);
+                    acc
+                },
+            );
+        let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .max_iter(200)
+            .direct_solve_method(if n > 400 { "faer" } else { "qdldl" }.to_string())
+            .build();
+        let failed = |detail: String| Solution {
+            status: SolveStatus::Failed,
+            x: vec![0.0; n],
+            objective: f64::NAN,
+            detail,
+        };
+        let Ok(settings) = settings else {
+            return failed("invalid solver settings".into());
+        };
+        let mut solver = match DefaultSolver::new(&p, &self.q, &a, &b, &cones, settings) {
+            Ok(s) => s,
+            Err(e) => return failed(format!("solver setup: {e:?}")),
+        };
+        solver.solve();
+        let sol = &solver.solution;
+        let status = match sol.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => SolveStatus::Solved,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                SolveStatus::Infeasible
+            }
+            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
+                SolveStatus::Unbounded
+            }
+            _ => SolveStatus::Failed,
+        };
+        Solution {
+            status,
+            x: sol.x.clone(),
+            objective: sol.obj_val,
+            detail: format!("{:?}", sol.status),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_a_small_socp() {
+        // minimise t subject to ||(x - 3, y - 4)|| <= t, x + y = 1.
+        let mut prog = Program::new();
+        let x = prog.add_vars(3);
+        prog.cost(x + 2, 1.0);
+        prog.eq(vec![(x, 1.0), (x + 1, 1.0)], 1.0);
+        prog.norm_le(
+            (vec![(x + 2, 1.0)], 0.0),
+            vec![(vec![(x, 1.0)], -3.0), (vec![(x + 1, 1.0)], -4.0)],
+        );
+        let sol = prog.solve();
+        assert_eq!(sol.status, SolveStatus::Solved);
+        // Distance from (3, 4) to the line x + y = 1 is 6 / sqrt(2).
+        assert!((sol.objective - 6.0 / 2f64.sqrt()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn reports_infeasibility() {
+        let mut prog = Program::new();
+        let x = prog.add_vars(1);
+        prog.cost(x, 1.0);
+        prog.le(vec![(x, 1.0)], -1.0);
+        prog.ge(vec![(x, 1.0)], 1.0);
+        assert_eq!(prog.solve().status, SolveStatus::Infeasible);
+    }
+
+    #[test]
+    fn solves_a_large_program_with_faer() {
+        // 500 variables: minimise sum (x_i - i)^2 subject to sum x = 0.
+        let mut prog = Program::new();
+        let n = 500;
+        let x = prog.add_vars(n);
+        for i in 0..n {
+            prog.square_cost(x + i, 1.0);
+            prog.cost(x + i, -2.0 * i as f64 / n as f64);
+        }
+        prog.eq((0..n).map(|i| (x + i, 1.0)).collect(), 0.0);
+        let sol = prog.solve();
+        assert_eq!(sol.status, SolveStatus::Solved);
+        let mean = (n - 1) as f64 / 2.0 / n as f64;
+        assert!((sol.x[x + 10] - (10.0 / n as f64 - mean)).abs() < 1e-6);
+    }
+}
