@@ -8,6 +8,8 @@
 pub mod closed_form;
 pub mod controllability;
 pub mod export;
+pub mod field;
+pub mod figure;
 pub mod geometry;
 pub mod input;
 pub mod motion;

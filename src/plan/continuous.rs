@@ -384,24 +384,45 @@ impl Model<'_> {
 
     fn solve_stage(&self, stage: Stage) -> Result<Continuous, ContinuousFailure> {
         let mut cuts: Vec<Cut> = Vec::new();
+        let mut pending: Vec<Cut> = Vec::new();
         let mut scale_dir: Option<Point> = None;
-        let mut convex = true;
         let r_min = self.min_radius();
-        for _round in 0..6 {
-            let (prog, v) = self.build(stage, &cuts, scale_dir);
-            let sol = prog.solve();
+        for _round in 0..8 {
+            let attempt = |extra: &[Cut]| {
+                let all: Vec<Cut> = cuts.iter().chain(extra).copied().collect();
+                let (prog, v) = self.build(stage, &all, scale_dir);
+                (prog.solve(), v)
+            };
+            let (mut sol, mut v) = attempt(&pending);
+            if sol.status == SolveStatus::Infeasible && !pending.is_empty() {
+                // A cut at the current direction can be the wrong side to push a pair apart
+                // (a narrow start band, say): try the new cuts turned.
+                for angle in [60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 30.0, -30.0] {
+                    let turned: Vec<Cut> = pending
+                        .iter()
+                        .map(|c| Cut { normal: crate::sim::rotate(c.normal, angle), ..*c })
+                        .collect();
+                    let (s2, v2) = attempt(&turned);
+                    if s2.status == SolveStatus::Solved {
+                        (sol, v, pending) = (s2, v2, turned);
+                        break;
+                    }
+                }
+            }
             match sol.status {
                 SolveStatus::Solved => {}
                 SolveStatus::Infeasible => {
-                    let why = if cuts.is_empty() && scale_dir.is_none() {
+                    let why = if cuts.is_empty() && pending.is_empty() && scale_dir.is_none() {
                         "the constraints (start region, workspace, pose bounds, targets) admit no solution".to_string()
                     } else {
-                        "no solution keeps the minimum distance between robots at the starts and formation".to_string()
+                        "no solution found that keeps the minimum distance between robots at the starts and formation"
+                            .to_string()
                     };
                     return Err(ContinuousFailure::Infeasible(why));
                 }
                 _ => return Err(ContinuousFailure::Solver(sol.detail)),
             }
+            cuts.append(&mut pending);
             let mut out = self.extract(&sol.x, &v);
             let m = Point::new(sol.x[v.m], sol.x[v.m + 1]);
             let mut again = false;
@@ -413,16 +434,10 @@ impl Model<'_> {
                 });
                 again = true;
             }
-            let more = self.violations(&out, &cuts);
-            if !more.is_empty() {
-                cuts.extend(more);
-                again = true;
-            }
-            if !cuts.is_empty() || scale_dir.is_some() {
-                convex = false;
-            }
+            pending = self.violations(&out, &cuts);
+            again |= !pending.is_empty();
             if !again {
-                out.convex = convex;
+                out.convex = cuts.is_empty() && scale_dir.is_none();
                 return Ok(out);
             }
         }

@@ -1,0 +1,1 @@
+//! Field and coil-current schedules (to be written).

@@ -1,0 +1,1 @@
+//! SVG figures of plans (to be written).
