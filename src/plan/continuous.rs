@@ -185,7 +185,7 @@ impl Model<'_> {
                     prog.eq(lin(&[(py, 1.0)]), p0.y);
                 }
                 (None, Some(StartRegion::Rectangle { min, max })) => {
-                    let mar = Instance::reach(robot);
+                    let mar = Instance::reach(robot) + s * inst.zigzag();
                     let (lo, hi) = self.box_margin(mar);
                     prog.bound(px, min.x.max(lo.x), max.x.min(hi.x));
                     prog.bound(py, min.y.max(lo.y), max.y.min(hi.y));
@@ -246,7 +246,6 @@ impl Model<'_> {
             prog.ge(lin(&[(v.m, dir.x), (v.m + 1, dir.y)]), r_min);
         }
         // Linearised pairwise distances.
-        let r = inst.limits.min_distance_mm;
         for cut in cuts {
             let (ri, rj) = (&self.choice.robots[cut.i], &self.choice.robots[cut.j]);
             let (ds, dt) = (
@@ -267,9 +266,15 @@ impl Model<'_> {
                 e.push((v.a, ds * cut.normal.x));
                 e.push((v.a + 1, ds * cut.normal.y));
             }
-            prog.ge(e, r);
+            prog.ge(e, self.clearance(ds));
         }
         (prog, v)
+    }
+
+    /// Centre distance a pair with separation difference `ds` must keep at the stations: the
+    /// minimum distance plus what the pivot walk's zigzag adds to their relative motion.
+    fn clearance(&self, ds: f64) -> f64 {
+        self.inst.limits.min_distance_mm + ds.abs() * self.inst.zigzag() + 1e-5
     }
 
     /// Workspace box shrunk by `margin`.
@@ -353,7 +358,7 @@ impl Model<'_> {
                 ];
                 for (station, d, free) in stations {
                     if !free
-                        || d.norm() >= r - 1e-7
+                        || d.norm() >= self.clearance(ds) - 1e-7
                         || cuts
                             .iter()
                             .any(|c| c.i == i && c.j == j && c.station == station)
@@ -400,7 +405,10 @@ impl Model<'_> {
                 for angle in [60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 30.0, -30.0] {
                     let turned: Vec<Cut> = pending
                         .iter()
-                        .map(|c| Cut { normal: crate::sim::rotate(c.normal, angle), ..*c })
+                        .map(|c| Cut {
+                            normal: crate::sim::rotate(c.normal, angle),
+                            ..*c
+                        })
                         .collect();
                     let (s2, v2) = attempt(&turned);
                     if s2.status == SolveStatus::Solved {

@@ -216,13 +216,13 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, String> {
         .map(|r| Instance::reach(r) + r.primary_separation() * inst.zigzag())
         .collect();
     let mut builder = synthesis::Builder::new(inst, &seps, &tumbles, &cont.starts, margins);
-    builder.tumble_leg(cont.b_pre).map_err(|e| e.0)?;
-    for &w in &a_waypoints {
-        builder.pivot_leg(w - builder.a).map_err(|e| e.0)?;
+    builder.tumble_leg(cont.b_pre, true).map_err(|e| e.0)?;
+    for (k, &w) in a_waypoints.iter().enumerate() {
+        let last = k + 1 == a_waypoints.len();
+        builder.pivot_leg(w - builder.a, !last).map_err(|e| e.0)?;
     }
-    builder
-        .tumble_leg(cont.b_pre + cont.b - builder.b)
-        .map_err(|e| e.0)?;
+    let rest = cont.b_pre + cont.b - builder.b;
+    builder.tumble_leg(rest, false).map_err(|e| e.0)?;
     Ok(Plan {
         robots: robots.clone(),
         starts: cont.starts.clone(),

@@ -40,6 +40,27 @@ impl Default for Relaxed {
     }
 }
 
+/// Discrete choices fixed while diving: a kind per open slot, a vertex per slot.
+#[derive(Debug, Clone)]
+struct Fixings {
+    kinds: Vec<Option<usize>>,
+    vertices: Vec<Option<usize>>,
+}
+
+impl Fixings {
+    fn none(inst: &Instance) -> Self {
+        Fixings {
+            kinds: vec![None; open_slots(inst).len()],
+            vertices: vec![None; inst.n()],
+        }
+    }
+
+    fn complete(&self, assign: bool) -> bool {
+        self.kinds.iter().all(Option::is_some)
+            && (!assign || self.vertices.iter().all(Option::is_some))
+    }
+}
+
 /// One sector's relaxed solution.
 struct Relaxation {
     /// Least squared error in the sector (zero when the starts are designed).
@@ -77,6 +98,7 @@ fn sectors(from_deg: f64, to_deg: f64, count: usize) -> Vec<Sector> {
 /// assignment is free under a free pose).
 fn relax(
     inst: &Instance,
+    fix: &Fixings,
     goal: Goal,
     sa: Option<&Sector>,
     sm: Option<(&Sector, f64)>,
@@ -137,6 +159,11 @@ fn relax(
                 row.push((a12 + half, -1.0));
                 prog.eq(row, 0.0);
             }
+            if let Some(j) = fix.kinds[mu.len()] {
+                for half in 0..2 {
+                    prog.eq(vec![(first + 2 * j + half, 1.0), (a12 + half, -1.0)], 0.0);
+                }
+            }
             mu.push(first);
         }
         for (j, kind) in kinds.iter().enumerate() {
@@ -176,6 +203,16 @@ fn relax(
             let first = prog.add_vars(per * n);
             for v in first..first + per * n {
                 prog.ge(vec![(v, 1.0)], 0.0);
+            }
+            if let Some(k) = fix.vertices[lam.len()] {
+                match m12 {
+                    Some((v, _, _)) => {
+                        for h in 0..2 {
+                            prog.eq(vec![(first + per * k + h, 1.0), (v + h, -1.0)], 0.0);
+                        }
+                    }
+                    None => prog.eq(vec![(first + k, 1.0)], 1.0),
+                }
             }
             lam.push(first);
         }
@@ -458,6 +495,210 @@ fn better(a: &Continuous, b: &Continuous) -> bool {
         || (a.error_sq <= b.error_sq + tol && a.time_steps < b.time_steps - 1e-9)
 }
 
+/// The sectors a relaxation is solved over.
+struct Sectors {
+    a: Vec<Option<Sector>>,
+    m: Vec<Option<(Sector, f64)>>,
+}
+
+impl Sectors {
+    fn new(inst: &Instance, count: usize) -> Self {
+        let a = if open_slots(inst).is_empty() {
+            vec![None]
+        } else {
+            sectors(0.0, 360.0, count).into_iter().map(Some).collect()
+        };
+        let rot = inst.rotation_deg;
+        let m = if assignment_is_free(inst) && !inst.pose_fixed() {
+            let width = (rot.max - rot.min).min(360.0);
+            let pieces = if rot.is_fixed() {
+                1
+            } else {
+                ((width / (360.0 / count as f64)).ceil() as usize).max(1)
+            };
+            sectors(rot.min, rot.min + width, pieces)
+                .into_iter()
+                .map(|s| Some((s, 0.5 * width / pieces as f64)))
+                .collect()
+        } else {
+            vec![None]
+        };
+        Sectors { a, m }
+    }
+}
+
+/// The relaxation in every sector under `fix`, best first: exact sectors by time, then by
+/// error.
+fn relax_all(inst: &Instance, fix: &Fixings, sec: &Sectors) -> Vec<Relaxation> {
+    let starts_given = inst.slots.iter().any(|s| s.start.is_some());
+    let mut out = Vec::new();
+    for sa in &sec.a {
+        for sm in &sec.m {
+            let sm = sm.as_ref().map(|(s, h)| (s, *h));
+            let goal = if starts_given {
+                Goal::Error
+            } else {
+                Goal::Time
+            };
+            let Some(mut r) = relax(inst, fix, goal, sa.as_ref(), sm) else {
+                continue;
+            };
+            if starts_given && r.error_sq <= EXACT_ERROR_SQ {
+                if let Some(t) = relax(inst, fix, Goal::Time, sa.as_ref(), sm) {
+                    r = t;
+                }
+            }
+            out.push(r);
+        }
+    }
+    let key = |r: &Relaxation| (r.time.is_none(), r.time.unwrap_or(0.0), r.error_sq);
+    out.sort_by(|x, y| {
+        let (kx, ky) = (key(x), key(y));
+        kx.0.cmp(&ky.0)
+            .then(kx.1.total_cmp(&ky.1))
+            .then(kx.2.total_cmp(&ky.2))
+    });
+    out
+}
+
+/// Fix the most certain open choice to its heaviest value, re-solve, repeat; back up one
+/// choice at a time when the relaxation turns infeasible. Returns the completed fixings.
+fn dive(inst: &Instance, sec: &Sectors, budget: usize) -> Option<Fixings> {
+    let assign = assignment_is_free(inst);
+    let counts: Vec<usize> = inst.kinds.iter().map(|k| k.count).collect();
+    let mut fix = Fixings::none(inst);
+    // Decisions made, and the values already tried at each depth.
+    let mut stack: Vec<(bool, usize, Vec<usize>)> = Vec::new();
+    let mut solves = 0;
+    while solves < budget {
+        solves += 1;
+        let best = relax_all(inst, &fix, sec).into_iter().next();
+        let Some(best) = best else {
+            // Back up: undo the last decision and try its next value.
+            loop {
+                let (is_kind, var, tried) = stack.pop()?;
+                if is_kind {
+                    fix.kinds[var] = None
+                } else {
+                    fix.vertices[var] = None
+                }
+                let next = next_value(
+                    inst,
+                    &fix,
+                    &counts,
+                    &best_weights_uniform(inst, is_kind),
+                    is_kind,
+                    var,
+                    &tried,
+                );
+                if let Some(v) = next {
+                    let mut tried = tried;
+                    tried.push(v);
+                    if is_kind {
+                        fix.kinds[var] = Some(v)
+                    } else {
+                        fix.vertices[var] = Some(v)
+                    }
+                    stack.push((is_kind, var, tried));
+                    break;
+                }
+            }
+            continue;
+        };
+        if fix.complete(assign) {
+            return Some(fix);
+        }
+        // The most certain unfixed choice.
+        let mut pick: Option<(f64, bool, usize)> = None;
+        for (o, row) in best.kind_weights.iter().enumerate() {
+            if fix.kinds[o].is_none() {
+                let conf = confidence(row);
+                if pick.is_none_or(|p| conf > p.0) {
+                    pick = Some((conf, true, o));
+                }
+            }
+        }
+        if assign {
+            for (i, row) in best.vertex_weights.iter().enumerate() {
+                if fix.vertices[i].is_none() {
+                    let conf = confidence(row);
+                    if pick.is_none_or(|p| conf > p.0) {
+                        pick = Some((conf, false, i));
+                    }
+                }
+            }
+        }
+        let (_, is_kind, var) = pick?;
+        let weights = if is_kind {
+            &best.kind_weights[var]
+        } else {
+            &best.vertex_weights[var]
+        };
+        let v = next_value(inst, &fix, &counts, weights, is_kind, var, &[])?;
+        if is_kind {
+            fix.kinds[var] = Some(v)
+        } else {
+            fix.vertices[var] = Some(v)
+        }
+        stack.push((is_kind, var, vec![v]));
+    }
+    None
+}
+
+fn confidence(row: &[f64]) -> f64 {
+    let total: f64 = row.iter().sum();
+    if total <= 0.0 {
+        return 0.0;
+    }
+    row.iter().cloned().fold(0.0, f64::max) / total
+}
+
+fn best_weights_uniform(inst: &Instance, is_kind: bool) -> Vec<f64> {
+    vec![1.0; if is_kind { inst.kinds.len() } else { inst.n() }]
+}
+
+/// The heaviest value for a choice that is still available (inventory left, vertex free) and
+/// not yet tried.
+fn next_value(
+    inst: &Instance,
+    fix: &Fixings,
+    counts: &[usize],
+    weights: &[f64],
+    is_kind: bool,
+    var: usize,
+    tried: &[usize],
+) -> Option<usize> {
+    let _ = var;
+    let available = |v: usize| {
+        if tried.contains(&v) {
+            return false;
+        }
+        if is_kind {
+            fix.kinds.iter().filter(|k| **k == Some(v)).count() < counts[v]
+        } else {
+            !fix.vertices.contains(&Some(v))
+        }
+    };
+    let size = if is_kind { inst.kinds.len() } else { inst.n() };
+    (0..size)
+        .filter(|&v| available(v))
+        .max_by(|&x, &y| weights[x].total_cmp(&weights[y]))
+}
+
+/// The choice of complete fixings.
+fn fixed_choice(inst: &Instance, fix: &Fixings) -> Choice {
+    let kinds: Vec<usize> = fix.kinds.iter().map(|k| k.expect("complete")).collect();
+    let vertex_of = if assignment_is_free(inst) {
+        fix.vertices.iter().map(|v| v.expect("complete")).collect()
+    } else {
+        (0..inst.n()).collect()
+    };
+    choices::choice(inst, &kinds, vertex_of)
+}
+
+/// Largest swarm the relaxed planner dives for; larger ones only round.
+const DIVE_MAX_ROBOTS: usize = 12;
+
 impl Planner for Relaxed {
     fn name(&self) -> &'static str {
         "relaxed"
@@ -492,37 +733,7 @@ impl Planner for Relaxed {
                 notes: Vec::new(),
             });
         }
-        // Sectors: of A's direction when kinds are open; of the pose when it is free and the
-        // assignment is too.
-        let a_sectors = if open.is_empty() {
-            vec![None]
-        } else {
-            sectors(0.0, 360.0, self.sectors)
-                .into_iter()
-                .map(Some)
-                .collect()
-        };
-        let rot = inst.rotation_deg;
-        let m_sectors: Vec<Option<(Sector, f64)>> = if assign && !inst.pose_fixed() {
-            let width = (rot.max - rot.min).min(360.0);
-            let count = if rot.is_fixed() {
-                1
-            } else {
-                ((width / (360.0 / self.sectors as f64)).ceil() as usize).max(1)
-            };
-            let (from, to) = if rot.is_fixed() {
-                (rot.min, rot.min)
-            } else {
-                (rot.min, rot.min + width)
-            };
-            sectors(from, to, count)
-                .into_iter()
-                .map(|s| Some((s, 0.5 * width / count as f64)))
-                .collect()
-        } else {
-            vec![None]
-        };
-        let starts_given = inst.slots.iter().any(|s| s.start.is_some());
+        let sec = Sectors::new(inst, self.sectors);
         let equal_tumbles = {
             let ts: Vec<f64> = inst
                 .kinds
@@ -531,40 +742,12 @@ impl Planner for Relaxed {
                 .collect();
             open.is_empty() || ts.iter().all(|&t| (t - ts[0]).abs() < 1e-12)
         };
-        let mut relaxations = Vec::new();
-        for sa in &a_sectors {
-            for sm in &m_sectors {
-                let sm_ref = sm.as_ref().map(|(s, h)| (s, *h));
-                let goal = if starts_given {
-                    Goal::Error
-                } else {
-                    Goal::Time
-                };
-                let Some(mut r) = relax(inst, goal, sa.as_ref(), sm_ref) else {
-                    continue;
-                };
-                if starts_given && r.error_sq <= EXACT_ERROR_SQ {
-                    // Exactly reachable in this sector: rank it by time.
-                    if let Some(t) = relax(inst, Goal::Time, sa.as_ref(), sm_ref) {
-                        r = t;
-                    }
-                }
-                relaxations.push(r);
-            }
-        }
+        let relaxations = relax_all(inst, &Fixings::none(inst), &sec);
         if relaxations.is_empty() {
             return Err(PlanError::Infeasible(
                 "the relaxation is infeasible: no choice of separations, assignment and pose meets the start region, workspace and pose bounds".into(),
             ));
         }
-        // Exact sectors first, by time; then by error.
-        relaxations.sort_by(|x, y| {
-            let key = |r: &Relaxation| (r.time.is_none(), r.time.unwrap_or(0.0), r.error_sq);
-            let (kx, ky) = (key(x), key(y));
-            kx.0.cmp(&ky.0)
-                .then(kx.1.total_cmp(&ky.1))
-                .then(kx.2.total_cmp(&ky.2))
-        });
         // Lower bounds over all choices: the least error over the sectors, and, when some
         // sector is exact, the least time among exact sectors.
         let error_bound = relaxations
@@ -572,21 +755,48 @@ impl Planner for Relaxed {
             .map(|r| r.error_sq)
             .fold(f64::INFINITY, f64::min);
         let time_bound = relaxations[0].time;
-        // Round and repair.
+        // Round the best sectors directly; dive for small swarms when that leaves a gap.
         let mut best: Option<(Choice, Continuous)> = None;
-        for r in relaxations.iter().take(self.rounded) {
-            let choice = round(inst, r);
+        let consider = |choice: Choice, best: &mut Option<(Choice, Continuous)>| {
             if let Some(sol) = evaluate(inst, &choice) {
                 if best.as_ref().is_none_or(|(_, b)| better(&sol, b)) {
+                    *best = Some((choice, sol));
+                }
+            }
+        };
+        for r in relaxations.iter().take(self.rounded) {
+            consider(round(inst, r), &mut best);
+        }
+        let closes_gap = |b: &Option<(Choice, Continuous)>| {
+            b.as_ref().is_some_and(|(_, s)| match time_bound {
+                Some(t) if s.error_sq == 0.0 => s.time_steps <= t * 1.01 + 1e-9,
+                _ => s.error_sq <= error_bound * 1.01 + 1e-9,
+            })
+        };
+        if !closes_gap(&best) && n <= DIVE_MAX_ROBOTS {
+            if let Some(fix) = dive(inst, &sec, 4 * (n + 1)) {
+                consider(fixed_choice(inst, &fix), &mut best);
+            }
+        }
+        if best.is_none() {
+            // Every rounding broke a non-convex constraint (robot distances): round the rest.
+            for r in relaxations.iter().skip(self.rounded) {
+                let choice = round(inst, r);
+                if let Some(sol) = evaluate(inst, &choice) {
                     best = Some((choice, sol));
+                    break;
                 }
             }
         }
         let (mut choice, mut sol) = best.ok_or_else(|| {
             PlanError::Failed("no rounded choice has a feasible continuous part".into())
         })?;
-        // Pairwise swaps, first improvement, within the budget.
-        let mut budget = self.swap_budget;
+        // Pairwise swaps, first improvement, within the budget, unless the bound is met.
+        let mut budget = if closes_gap(&Some((choice.clone(), sol.clone()))) {
+            0
+        } else {
+            self.swap_budget
+        };
         let mut improved = true;
         while improved && budget > 0 {
             improved = false;

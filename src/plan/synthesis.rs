@@ -79,7 +79,8 @@ impl<'a> Builder<'a> {
     /// Turn the heading to `target` (mod 360).
     fn turn_to(&mut self, target: f64) -> Result<(), SynthesisError> {
         let delta = wrap_deg(target - self.heading);
-        if delta.abs() < 1e-10 {
+        // Below this a turn moves no robot by more than ~1e-7 mm over the workspace.
+        if delta.abs() < 1e-7 {
             return Ok(());
         }
         if self.inst.limits.turn_in_place {
@@ -163,7 +164,7 @@ impl<'a> Builder<'a> {
     fn inside(&self, a: Point, b: Point) -> bool {
         self.starts.iter().enumerate().all(|(i, p)| {
             let q = p + self.seps[i] * a + self.tumbles[i] * b;
-            self.inst.workspace.contains(q, self.margins[i])
+            self.inst.workspace.contains(q, self.margins[i] - 1e-6)
         })
     }
 
@@ -194,10 +195,11 @@ impl<'a> Builder<'a> {
         best.expect("two candidates")
     }
 
-    /// Pivot walk(s) adding `d` to A exactly.
-    pub fn pivot_leg(&mut self, d: Point) -> Result<(), SynthesisError> {
+    /// Pivot walk(s) adding `d` to A exactly; a `skippable` leg shorter than 1e-6 is left to a
+    /// later leg.
+    pub fn pivot_leg(&mut self, d: Point, skippable: bool) -> Result<(), SynthesisError> {
         let len = d.norm();
-        if len < 1e-13 {
+        if len < 1e-13 || (skippable && len < 1e-6) {
             return Ok(());
         }
         let lim = self.inst.limits;
@@ -231,10 +233,11 @@ impl<'a> Builder<'a> {
         self.walk(u2, theta, m2)
     }
 
-    /// Tumbles adding `d` to B exactly.
-    pub fn tumble_leg(&mut self, d: Point) -> Result<(), SynthesisError> {
+    /// Tumbles adding `d` to B exactly. A `skippable` leg shorter than 1e-6 (solver noise) is
+    /// left to a later leg.
+    pub fn tumble_leg(&mut self, d: Point, skippable: bool) -> Result<(), SynthesisError> {
         let len = d.norm();
-        if len < 1e-13 {
+        if len < 1e-13 || (skippable && len < 1e-6) {
             return Ok(());
         }
         let whole = len.round();
