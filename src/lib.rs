@@ -10,6 +10,7 @@ pub mod controllability;
 pub mod export;
 pub mod field;
 pub mod figure;
+pub mod generate;
 pub mod geometry;
 pub mod input;
 pub mod motion;

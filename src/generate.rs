@@ -1,0 +1,1 @@
+//! Seeded random problem instances (to be written).
