@@ -1,11 +1,14 @@
-//! The continuous part, for fixed discrete choices: the swarm's displacements (A, B), the
+//! The continuous part, for fixed discrete choices: the swarm's legs in (A, B) space, the
 //! pattern's pose and designed starts, as one second-order cone program solved by Clarabel.
 //!
-//! Robot i (vertex k) ends at `p_i + s_i A + t_i B = c + M(m) v_k + e_i`. Time is bounded
-//! below by `w_A |A| + |B|` steps (each pivot step moves a unit robot at most
-//! sin(theta_max / 2), each tumble exactly 1). Non-convex constraints (pairwise distances at
-//! the starts and at the formation, a lower bound on the scale under free rotation) are
-//! linearised at the previous solution and re-solved, at most a few rounds.
+//! The motion is a fixed sequence of legs: tumble, walk, tumble, walk, tumble (each may be
+//! empty), so tumbling can make room for a pivot walk and a long walk can be split around a
+//! tumble. Robot i (vertex k) ends at `p_i + s_i A + t_i B = c + M(m) v_k + e_i`, with A and B
+//! the sums of the walk and tumble legs. Time is bounded below by `w_A sum |A_l| + sum |B_l|`
+//! steps (each pivot step moves a unit robot at most sin(theta_max / 2), each tumble exactly
+//! 1). Every station between legs keeps the robots inside the workspace. Non-convex
+//! constraints (pairwise distances at the stations, a lower bound on the scale under free
+//! rotation) are linearised at the previous solution and re-solved, a few rounds.
 
 use super::instance::Instance;
 use crate::problem::StartRegion;
@@ -20,26 +23,60 @@ pub struct Choice {
     pub vertex_of: Vec<usize>,
 }
 
+/// One leg of the motion: a pivot walk adding `d` to A, or tumbles adding `d` to B.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Leg {
+    pub walk: bool,
+    pub d: Point,
+}
+
+/// The legs' kinds, in order: tumble, walk, tumble, walk, tumble.
+pub const LEG_KINDS: [bool; 5] = [false, true, false, true, false];
+/// Relative surcharge on the optional legs (all but the main walk and the last tumble), so they
+/// are used only where they help.
+const OPTIONAL_LEG: [f64; 5] = [1e-3, 0.0, 1e-3, 2e-3, 0.0];
+
 /// A solved continuous part.
 #[derive(Debug, Clone)]
 pub struct Continuous {
-    /// Tumbling before the pivot walk (unit tumbles), to make room for it.
-    pub b_pre: Point,
-    pub a: Point,
-    /// Tumbling after the pivot walk: carries the formation to its final place.
-    pub b: Point,
+    pub legs: Vec<Leg>,
     pub starts: Vec<Point>,
     /// Final target per slot.
     pub targets: Vec<Point>,
     /// Planned final error per slot (`e_i`), mm.
     pub errors: Vec<Point>,
-    /// Lower bound on steps: `w_A |A| + |B_pre| + |B|`.
+    /// Lower bound on steps: `w_A sum |A_l| + sum |B_l|`.
     pub time_steps: f64,
     /// Sum of squared planned errors, mm^2.
     pub error_sq: f64,
     /// Whether no non-convex constraint had to be linearised (the solution is then optimal
     /// for this choice).
     pub convex: bool,
+}
+
+impl Continuous {
+    /// Total pivot displacement A.
+    pub fn a(&self) -> Point {
+        self.legs.iter().filter(|l| l.walk).map(|l| l.d).sum()
+    }
+
+    /// Total tumble displacement B.
+    pub fn b(&self) -> Point {
+        self.legs.iter().filter(|l| !l.walk).map(|l| l.d).sum()
+    }
+
+    /// Robot positions after the first `k` legs.
+    pub fn station(&self, robots: &[Robot], k: usize) -> Vec<Point> {
+        robots
+            .iter()
+            .zip(&self.starts)
+            .map(|(r, p)| {
+                self.legs[..k].iter().fold(*p, |q, l| {
+                    q + if l.walk { r.primary_separation() } else { r.tumble_length } * l.d
+                })
+            })
+            .collect()
+    }
 }
 
 /// Why a continuous solve found nothing.
@@ -53,26 +90,29 @@ pub enum ContinuousFailure {
 pub const EXACT_ERROR_SQ: f64 = 1e-12;
 
 struct Vars {
-    b0: usize,
-    tb0: usize,
-    a: usize,
-    b: usize,
-    ta: usize,
-    tb: usize,
+    /// Per leg: index of its 2-vector and of its norm bound.
+    legs: Vec<(usize, usize)>,
     c: usize,
     m: usize,
     p: usize,
     e: usize,
 }
 
-/// A pairwise distance constraint linearised as `normal . (x_i - x_j) >= r` at a station.
+/// A pairwise distance constraint linearised as `normal . (x_i - x_j) >= clearance` at the
+/// station after `station` legs.
 #[derive(Debug, Clone, Copy)]
 struct Cut {
     i: usize,
     j: usize,
-    /// 0: start, 1: after the first tumbles, 2: formation (after the walk).
-    station: u8,
+    station: usize,
     normal: Point,
+}
+
+/// The linearisations in force, carried from the error stage to the time stage.
+#[derive(Debug, Clone, Default)]
+pub struct Linearisation {
+    cuts: Vec<Cut>,
+    scale_dir: Option<Point>,
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -93,100 +133,70 @@ struct Model<'a> {
 }
 
 impl Model<'_> {
-    fn build(&self, stage: Stage, cuts: &[Cut], scale_dir: Option<Point>) -> (Program, Vars) {
+    fn leg_scale(robot: &Robot, walk: bool) -> f64 {
+        if walk {
+            robot.primary_separation()
+        } else {
+            robot.tumble_length
+        }
+    }
+
+    fn build(&self, stage: Stage, lin_state: &Linearisation) -> (Program, Vars) {
         let inst = self.inst;
         let n = inst.n();
         let mut prog = Program::new();
-        let v = Vars {
-            b0: prog.add_vars(2),
-            tb0: prog.add_vars(1),
-            a: prog.add_vars(2),
-            b: prog.add_vars(2),
-            ta: prog.add_vars(1),
-            tb: prog.add_vars(1),
-            c: prog.add_vars(2),
-            m: prog.add_vars(2),
-            p: prog.add_vars(2 * n),
-            e: prog.add_vars(2 * n),
-        };
+        let legs: Vec<(usize, usize)> = LEG_KINDS.iter().map(|_| (prog.add_vars(2), prog.add_vars(1))).collect();
+        let v = Vars { legs, c: prog.add_vars(2), m: prog.add_vars(2), p: prog.add_vars(2 * n), e: prog.add_vars(2 * n) };
         let w_a = inst.pivot_cost();
-        // Norm epigraphs.
-        prog.norm_le(
-            (lin(&[(v.ta, 1.0)]), 0.0),
-            vec![(lin(&[(v.a, 1.0)]), 0.0), (lin(&[(v.a + 1, 1.0)]), 0.0)],
-        );
-        prog.norm_le(
-            (lin(&[(v.tb, 1.0)]), 0.0),
-            vec![(lin(&[(v.b, 1.0)]), 0.0), (lin(&[(v.b + 1, 1.0)]), 0.0)],
-        );
-        prog.norm_le(
-            (lin(&[(v.tb0, 1.0)]), 0.0),
-            vec![(lin(&[(v.b0, 1.0)]), 0.0), (lin(&[(v.b0 + 1, 1.0)]), 0.0)],
-        );
-        match stage {
-            Stage::Error => {
-                for k in 0..2 * n {
-                    prog.square_cost(v.e + k, 1.0);
-                }
+        for (k, &(d, t)) in v.legs.iter().enumerate() {
+            prog.norm_le((lin(&[(t, 1.0)]), 0.0), vec![(lin(&[(d, 1.0)]), 0.0), (lin(&[(d + 1, 1.0)]), 0.0)]);
+            let w = if LEG_KINDS[k] { w_a } else { 1.0 } * (1.0 + OPTIONAL_LEG[k]);
+            match stage {
                 // A tiny time term picks the fastest among equally good poses.
-                prog.cost(v.ta, 1e-6 * w_a);
-                prog.cost(v.tb, 1e-6);
-                prog.cost(v.tb0, 2e-6);
-            }
-            Stage::Time { error_sq } => {
-                prog.cost(v.ta, w_a);
-                prog.cost(v.tb, 1.0);
-                // Tumbling first only where the walk needs the room.
-                prog.cost(v.tb0, 1.0 + 1e-3);
-                if error_sq <= EXACT_ERROR_SQ {
-                    for k in 0..2 * n {
-                        prog.eq(lin(&[(v.e + k, 1.0)]), 0.0);
-                    }
-                } else {
-                    let parts = (0..2 * n).map(|k| (lin(&[(v.e + k, 1.0)]), 0.0)).collect();
-                    prog.norm_le((Vec::new(), error_sq.sqrt() * (1.0 + 1e-7) + 1e-9), parts);
-                }
+                Stage::Error => prog.cost(t, 1e-6 * w),
+                Stage::Time { .. } => prog.cost(t, w),
             }
         }
-        // Final positions equal the pattern plus error.
+        match stage {
+            Stage::Error => (0..2 * n).for_each(|k| prog.square_cost(v.e + k, 1.0)),
+            Stage::Time { error_sq } if error_sq <= EXACT_ERROR_SQ => {
+                (0..2 * n).for_each(|k| prog.eq(lin(&[(v.e + k, 1.0)]), 0.0));
+            }
+            Stage::Time { error_sq } => {
+                let parts = (0..2 * n).map(|k| (lin(&[(v.e + k, 1.0)]), 0.0)).collect();
+                prog.norm_le((Vec::new(), error_sq.sqrt() * (1.0 + 1e-6) + 1e-6), parts);
+            }
+        }
         for (i, robot) in self.choice.robots.iter().enumerate() {
-            let (s, t) = (robot.primary_separation(), robot.tumble_length);
             let vk = inst.vertices[self.choice.vertex_of[i]];
-            let (px, py, ex, ey) = (v.p + 2 * i, v.p + 2 * i + 1, v.e + 2 * i, v.e + 2 * i + 1);
-            prog.eq(
-                lin(&[
-                    (px, 1.0),
-                    (v.a, s),
-                    (v.b, t),
-                    (v.b0, t),
-                    (v.c, -1.0),
-                    (v.m, -vk.x),
-                    (v.m + 1, vk.y),
-                    (ex, -1.0),
-                ]),
-                0.0,
-            );
-            prog.eq(
-                lin(&[
-                    (py, 1.0),
-                    (v.a + 1, s),
-                    (v.b + 1, t),
-                    (v.b0 + 1, t),
-                    (v.c + 1, -1.0),
-                    (v.m, -vk.y),
-                    (v.m + 1, -vk.x),
-                    (ey, -1.0),
-                ]),
-                0.0,
-            );
+            let mar = Instance::reach(robot) + robot.primary_separation() * inst.zigzag();
+            let (lo, hi) = self.box_margin(mar);
+            for axis in 0..2 {
+                let p = v.p + 2 * i + axis;
+                // Station k: p + sum of the first k legs, scaled for this robot.
+                let mut station = lin(&[(p, 1.0)]);
+                for (k, &(d, _)) in v.legs.iter().enumerate() {
+                    station.push((d + axis, Self::leg_scale(robot, LEG_KINDS[k])));
+                    let (l, h) = if axis == 0 { (lo.x, hi.x) } else { (lo.y, hi.y) };
+                    prog.bound_expr(station.clone(), l, h);
+                }
+                // The last station is the pattern plus error.
+                let mut fin = station;
+                fin.extend([(v.c + axis, -1.0), (v.e + 2 * i + axis, -1.0)]);
+                if axis == 0 {
+                    fin.extend([(v.m, -vk.x), (v.m + 1, vk.y)]);
+                } else {
+                    fin.extend([(v.m, -vk.y), (v.m + 1, -vk.x)]);
+                }
+                prog.eq(fin, 0.0);
+            }
+            let (px, py) = (v.p + 2 * i, v.p + 2 * i + 1);
             match (inst.slots[i].start, inst.start_region) {
                 (Some(p0), _) => {
                     prog.eq(lin(&[(px, 1.0)]), p0.x);
                     prog.eq(lin(&[(py, 1.0)]), p0.y);
                 }
                 (None, Some(StartRegion::Rectangle { min, max })) => {
-                    let mar = Instance::reach(robot) + s * inst.zigzag();
-                    let (lo, hi) = self.box_margin(mar);
                     prog.bound(px, min.x.max(lo.x), max.x.min(hi.x));
                     prog.bound(py, min.y.max(lo.y), max.y.min(hi.y));
                 }
@@ -198,32 +208,16 @@ impl Model<'_> {
                 }
                 (None, None) => {}
             }
-            // Formation and final positions inside the workspace, with the robot's reach and
-            // the walk's zigzag as margin.
-            let mar = Instance::reach(robot) + s * inst.zigzag();
-            let (lo, hi) = self.box_margin(mar);
-            for (axis, lo, hi) in [(0usize, lo.x, hi.x), (1, lo.y, hi.y)] {
-                let p = v.p + 2 * i + axis;
-                let (b0, a, b) = ((v.b0 + axis, t), (v.a + axis, s), (v.b + axis, t));
-                prog.bound_expr(lin(&[(p, 1.0), b0]), lo, hi);
-                prog.bound_expr(lin(&[(p, 1.0), b0, a]), lo, hi);
-                prog.bound_expr(lin(&[(p, 1.0), b0, a, b]), lo, hi);
-            }
         }
         // Pose: centre and similarity.
         prog.bound(v.c, inst.centre.x.min, inst.centre.x.max);
         prog.bound(v.c + 1, inst.centre.y.min, inst.centre.y.max);
         if let Some(fc) = inst.formation_centre {
-            // c - t_mean B within the formation-centre box.
-            let t = self
-                .choice
-                .robots
-                .iter()
-                .map(|r| r.tumble_length)
-                .sum::<f64>()
-                / n as f64;
-            prog.bound_expr(lin(&[(v.c, 1.0), (v.b, -t)]), fc.x.min, fc.x.max);
-            prog.bound_expr(lin(&[(v.c + 1, 1.0), (v.b + 1, -t)]), fc.y.min, fc.y.max);
+            // The formation (before the last tumble leg) centred within its box.
+            let t = self.choice.robots.iter().map(|r| r.tumble_length).sum::<f64>() / n as f64;
+            let (last, _) = v.legs[LEG_KINDS.len() - 1];
+            prog.bound_expr(lin(&[(v.c, 1.0), (last, -t)]), fc.x.min, fc.x.max);
+            prog.bound_expr(lin(&[(v.c + 1, 1.0), (last + 1, -t)]), fc.y.min, fc.y.max);
         }
         let r_min = self.min_radius();
         let rot = inst.rotation_deg;
@@ -232,40 +226,32 @@ impl Model<'_> {
             prog.eq(lin(&[(v.m, -u.y), (v.m + 1, u.x)]), 0.0);
             prog.bound_expr(lin(&[(v.m, u.x), (v.m + 1, u.y)]), r_min, inst.radius.max);
         } else {
-            prog.norm_le(
-                (Vec::new(), inst.radius.max),
-                vec![(lin(&[(v.m, 1.0)]), 0.0), (lin(&[(v.m + 1, 1.0)]), 0.0)],
-            );
+            prog.norm_le((Vec::new(), inst.radius.max), vec![(lin(&[(v.m, 1.0)]), 0.0), (lin(&[(v.m + 1, 1.0)]), 0.0)]);
             if rot.max - rot.min < 180.0 {
                 let (u1, u2) = (heading_vector(rot.min), heading_vector(rot.max));
                 // cross(u1, m) >= 0 and cross(m, u2) >= 0.
                 prog.ge(lin(&[(v.m, -u1.y), (v.m + 1, u1.x)]), 0.0);
                 prog.ge(lin(&[(v.m, u2.y), (v.m + 1, -u2.x)]), 0.0);
             }
-            let dir = scale_dir.unwrap_or_else(|| heading_vector(0.5 * (rot.min + rot.max)));
-            prog.ge(lin(&[(v.m, dir.x), (v.m + 1, dir.y)]), r_min);
+            if let Some(dir) = lin_state.scale_dir {
+                prog.ge(lin(&[(v.m, dir.x), (v.m + 1, dir.y)]), r_min);
+            }
         }
         // Linearised pairwise distances.
-        for cut in cuts {
+        for cut in &lin_state.cuts {
             let (ri, rj) = (&self.choice.robots[cut.i], &self.choice.robots[cut.j]);
-            let (ds, dt) = (
-                ri.primary_separation() - rj.primary_separation(),
-                ri.tumble_length - rj.tumble_length,
-            );
             let mut e = lin(&[
                 (v.p + 2 * cut.i, cut.normal.x),
                 (v.p + 2 * cut.i + 1, cut.normal.y),
                 (v.p + 2 * cut.j, -cut.normal.x),
                 (v.p + 2 * cut.j + 1, -cut.normal.y),
             ]);
-            if cut.station >= 1 {
-                e.push((v.b0, dt * cut.normal.x));
-                e.push((v.b0 + 1, dt * cut.normal.y));
+            for (k, &(d, _)) in v.legs.iter().enumerate().take(cut.station) {
+                let diff = Self::leg_scale(ri, LEG_KINDS[k]) - Self::leg_scale(rj, LEG_KINDS[k]);
+                e.push((d, diff * cut.normal.x));
+                e.push((d + 1, diff * cut.normal.y));
             }
-            if cut.station == 2 {
-                e.push((v.a, ds * cut.normal.x));
-                e.push((v.a + 1, ds * cut.normal.y));
-            }
+            let ds = ri.primary_separation() - rj.primary_separation();
             prog.ge(e, self.clearance(ds));
         }
         (prog, v)
@@ -286,131 +272,77 @@ impl Model<'_> {
 
     /// Smallest scale: the problem's, and enough for the minimum distance between vertices.
     fn min_radius(&self) -> f64 {
-        let spacing = self.inst.min_vertex_spacing();
-        let by_distance = if spacing.is_finite() && spacing > 0.0 {
-            self.inst.limits.min_distance_mm / spacing
-        } else {
-            0.0
-        };
-        self.inst.radius.min.max(by_distance)
+        min_radius(self.inst)
     }
 
     fn extract(&self, x: &[f64], v: &Vars) -> Continuous {
         let n = self.inst.n();
         let pt = |k: usize| Point::new(x[k], x[k + 1]);
-        let (b_pre, a, b, c, m) = (pt(v.b0), pt(v.a), pt(v.b), pt(v.c), pt(v.m));
-        let targets: Vec<Point> = (0..n)
-            .map(|i| self.inst.target(self.choice.vertex_of[i], c, m))
-            .collect();
-        let mut starts: Vec<Point> = (0..n).map(|i| pt(v.p + 2 * i)).collect();
-        for (i, s) in starts.iter_mut().enumerate() {
-            if let Some(p0) = self.inst.slots[i].start {
-                *s = p0;
-            }
-        }
-        let errors: Vec<Point> = (0..n)
-            .map(|i| {
-                let r = &self.choice.robots[i];
-                starts[i] + r.primary_separation() * a + r.tumble_length * (b_pre + b) - targets[i]
-            })
-            .collect();
-        let error_sq = errors.iter().map(|e| e.norm_squared()).sum();
-        let time_steps = self.inst.pivot_cost() * a.norm() + b_pre.norm() + b.norm();
-        Continuous {
-            b_pre,
-            a,
-            b,
-            starts,
-            targets,
-            errors,
-            time_steps,
-            error_sq,
-            convex: true,
-        }
+        let (c, m) = (pt(v.c), pt(v.m));
+        let legs: Vec<Leg> = v.legs.iter().zip(LEG_KINDS).map(|(&(d, _), walk)| Leg { walk, d: pt(d) }).collect();
+        let targets: Vec<Point> = (0..n).map(|i| self.inst.target(self.choice.vertex_of[i], c, m)).collect();
+        let starts: Vec<Point> = (0..n).map(|i| self.inst.slots[i].start.unwrap_or_else(|| pt(v.p + 2 * i))).collect();
+        let w_a = self.inst.pivot_cost();
+        let time_steps = legs.iter().map(|l| if l.walk { w_a } else { 1.0 } * l.d.norm()).sum();
+        let mut out = Continuous { legs, starts, targets, errors: Vec::new(), time_steps, error_sq: 0.0, convex: true };
+        let finals = out.station(&self.choice.robots, LEG_KINDS.len());
+        out.errors = finals.iter().zip(&out.targets).map(|(f, q)| f - q).collect();
+        out.error_sq = out.errors.iter().map(|e| e.norm_squared()).sum();
+        out
     }
 
-    /// Pairwise distance violations at the start and formation stations.
+    /// Pairwise distance violations at the stations before the last (the last is the pattern).
     fn violations(&self, sol: &Continuous, cuts: &[Cut]) -> Vec<Cut> {
-        let r = self.inst.limits.min_distance_mm;
-        let n = self.inst.n();
         let mut out = Vec::new();
-        if r <= 0.0 {
+        if self.inst.limits.min_distance_mm <= 0.0 {
             return out;
         }
-        let designed = |i: usize| self.inst.slots[i].start.is_none();
-        for i in 0..n {
-            for j in i + 1..n {
-                let (ri, rj) = (&self.choice.robots[i], &self.choice.robots[j]);
-                let (ds, dt) = (
-                    ri.primary_separation() - rj.primary_separation(),
-                    ri.tumble_length - rj.tumble_length,
-                );
-                let d0 = sol.starts[i] - sol.starts[j];
-                let moved = designed(i) || designed(j);
-                let stations: [(u8, Point, bool); 3] = [
-                    (0, d0, moved),
-                    (1, d0 + dt * sol.b_pre, moved || dt != 0.0),
-                    (
-                        2,
-                        d0 + dt * sol.b_pre + ds * sol.a,
-                        moved || dt != 0.0 || ds != 0.0,
-                    ),
-                ];
-                for (station, d, free) in stations {
-                    if !free
-                        || d.norm() >= self.clearance(ds) - 1e-7
-                        || cuts
-                            .iter()
-                            .any(|c| c.i == i && c.j == j && c.station == station)
-                    {
+        let robots = &self.choice.robots;
+        for k in 0..LEG_KINDS.len() {
+            let pos = sol.station(robots, k);
+            for i in 0..pos.len() {
+                for j in i + 1..pos.len() {
+                    let d = pos[i] - pos[j];
+                    let ds = robots[i].primary_separation() - robots[j].primary_separation();
+                    if d.norm() >= self.clearance(ds) - 1e-7 || cuts.iter().any(|c| c.i == i && c.j == j && c.station == k) {
+                        continue;
+                    }
+                    // A given start pair cannot move apart at station 0.
+                    if k == 0 && self.inst.slots[i].start.is_some() && self.inst.slots[j].start.is_some() {
                         continue;
                     }
                     let normal = if d.norm() > 1e-9 {
                         d / d.norm()
                     } else {
                         let f = sol.targets[i] - sol.targets[j];
-                        if f.norm() > 1e-9 {
-                            f / f.norm()
-                        } else {
-                            Point::new(1.0, 0.0)
-                        }
+                        if f.norm() > 1e-9 { f / f.norm() } else { Point::new(1.0, 0.0) }
                     };
-                    out.push(Cut {
-                        i,
-                        j,
-                        station,
-                        normal,
-                    });
+                    out.push(Cut { i, j, station: k, normal });
                 }
             }
         }
         out
     }
 
-    fn solve_stage(&self, stage: Stage) -> Result<Continuous, ContinuousFailure> {
-        let mut cuts: Vec<Cut> = Vec::new();
+    fn solve_stage(&self, stage: Stage, mut state: Linearisation) -> Result<(Continuous, Linearisation), ContinuousFailure> {
         let mut pending: Vec<Cut> = Vec::new();
-        let mut scale_dir: Option<Point> = None;
         let r_min = self.min_radius();
-        for _round in 0..8 {
-            let attempt = |extra: &[Cut]| {
-                let all: Vec<Cut> = cuts.iter().chain(extra).copied().collect();
-                let (prog, v) = self.build(stage, &all, scale_dir);
+        let free_rotation = !self.inst.rotation_deg.is_fixed();
+        for _round in 0..10 {
+            let attempt = |extra: &[Cut], state: &Linearisation| {
+                let mut all = state.clone();
+                all.cuts.extend_from_slice(extra);
+                let (prog, v) = self.build(stage, &all);
                 (prog.solve(), v)
             };
-            let (mut sol, mut v) = attempt(&pending);
+            let (mut sol, mut v) = attempt(&pending, &state);
             if sol.status == SolveStatus::Infeasible && !pending.is_empty() {
                 // A cut at the current direction can be the wrong side to push a pair apart
                 // (a narrow start band, say): try the new cuts turned.
                 for angle in [60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 30.0, -30.0] {
-                    let turned: Vec<Cut> = pending
-                        .iter()
-                        .map(|c| Cut {
-                            normal: crate::sim::rotate(c.normal, angle),
-                            ..*c
-                        })
-                        .collect();
-                    let (s2, v2) = attempt(&turned);
+                    let turned: Vec<Cut> =
+                        pending.iter().map(|c| Cut { normal: crate::sim::rotate(c.normal, angle), ..*c }).collect();
+                    let (s2, v2) = attempt(&turned, &state);
                     if s2.status == SolveStatus::Solved {
                         (sol, v, pending) = (s2, v2, turned);
                         break;
@@ -420,33 +352,33 @@ impl Model<'_> {
             match sol.status {
                 SolveStatus::Solved => {}
                 SolveStatus::Infeasible => {
-                    let why = if cuts.is_empty() && pending.is_empty() && scale_dir.is_none() {
+                    let why = if state.cuts.is_empty() && pending.is_empty() && state.scale_dir.is_none() {
                         "the constraints (start region, workspace, pose bounds, targets) admit no solution".to_string()
                     } else {
-                        "no solution found that keeps the minimum distance between robots at the starts and formation"
-                            .to_string()
+                        "no solution found that keeps the minimum distance between robots at every station".to_string()
                     };
                     return Err(ContinuousFailure::Infeasible(why));
                 }
                 _ => return Err(ContinuousFailure::Solver(sol.detail)),
             }
-            cuts.append(&mut pending);
+            state.cuts.append(&mut pending);
             let mut out = self.extract(&sol.x, &v);
             let m = Point::new(sol.x[v.m], sol.x[v.m + 1]);
             let mut again = false;
-            if !self.inst.rotation_deg.is_fixed() && m.norm() < r_min * (1.0 - 1e-7) {
-                scale_dir = Some(if m.norm() > 1e-9 {
+            if free_rotation && m.norm() < r_min * (1.0 - 1e-7) {
+                // Tangent of the circle |m| = r_min at m's direction.
+                state.scale_dir = Some(if m.norm() > 1e-6 {
                     m / m.norm()
                 } else {
-                    heading_vector(self.inst.rotation_deg.min)
+                    heading_vector(0.5 * (self.inst.rotation_deg.min + self.inst.rotation_deg.max))
                 });
                 again = true;
             }
-            pending = self.violations(&out, &cuts);
+            pending = self.violations(&out, &state.cuts);
             again |= !pending.is_empty();
             if !again {
-                out.convex = cuts.is_empty() && scale_dir.is_none();
-                return Ok(out);
+                out.convex = state.cuts.is_empty() && state.scale_dir.is_none();
+                return Ok((out, state));
             }
         }
         Err(ContinuousFailure::Infeasible(
@@ -455,36 +387,114 @@ impl Model<'_> {
     }
 }
 
-/// Least squared pattern error for `choice` (mm^2), zero when the starts are all designed.
-pub fn min_error(inst: &Instance, choice: &Choice) -> Result<f64, ContinuousFailure> {
-    if inst.slots.iter().all(|s| s.start.is_none()) {
-        return Ok(0.0);
-    }
-    let first = Model { inst, choice }.solve_stage(Stage::Error)?;
-    Ok(if first.error_sq <= EXACT_ERROR_SQ {
-        0.0
-    } else {
-        first.error_sq
-    })
+/// Smallest scale of the pattern: the problem's, and enough for the minimum distance between
+/// vertices.
+pub fn min_radius(inst: &Instance) -> f64 {
+    let spacing = inst.min_vertex_spacing();
+    let by_distance = if spacing.is_finite() && spacing > 0.0 { inst.limits.min_distance_mm / spacing } else { 0.0 };
+    inst.radius.min.max(by_distance)
 }
 
-/// Least time for `choice` with squared pattern error at most `error_sq`.
-pub fn min_time(
-    inst: &Instance,
-    choice: &Choice,
-    error_sq: f64,
-) -> Result<Continuous, ContinuousFailure> {
-    let mut out = Model { inst, choice }.solve_stage(Stage::Time { error_sq })?;
+/// Least squared pattern error for `choice` (mm^2; zero when the starts are all designed) and
+/// the linearisation it needed.
+pub fn min_error(inst: &Instance, choice: &Choice) -> Result<(f64, Linearisation), ContinuousFailure> {
+    if inst.slots.iter().all(|s| s.start.is_none()) {
+        return Ok((0.0, Linearisation::default()));
+    }
+    let (first, state) = Model { inst, choice }.solve_stage(Stage::Error, Linearisation::default())?;
+    Ok((if first.error_sq <= EXACT_ERROR_SQ { 0.0 } else { first.error_sq }, state))
+}
+
+/// Least time for `choice` with squared pattern error at most `error_sq`, starting from the
+/// error stage's linearisation.
+pub fn min_time(inst: &Instance, choice: &Choice, error_sq: f64, state: Linearisation) -> Result<Continuous, ContinuousFailure> {
+    let (mut out, _) = Model { inst, choice }.solve_stage(Stage::Time { error_sq }, state)?;
     if error_sq <= EXACT_ERROR_SQ {
+        polish(inst, choice, &mut out);
         out.errors.iter_mut().for_each(|e| *e = Point::zeros());
         out.error_sq = 0.0;
     }
     Ok(out)
 }
 
+/// Remove the interior-point solver's residual (about 1e-8 relative) from an exact solution, so
+/// the targets are met to rounding: designed starts absorb it directly; otherwise the last
+/// walk and tumble legs and the free pose take the least-norm correction (SVD).
+fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous) {
+    let robots = &choice.robots;
+    let n = robots.len();
+    for _ in 0..2 {
+        let finals = out.station(robots, out.legs.len());
+        let residual: Vec<Point> = finals.iter().zip(&out.targets).map(|(f, q)| f - q).collect();
+        for i in 0..n {
+            if inst.slots[i].start.is_none() {
+                out.starts[i] -= residual[i];
+            }
+        }
+        if inst.slots.iter().all(|s| s.start.is_none()) {
+            return;
+        }
+        let finals = out.station(robots, out.legs.len());
+        let residual: Vec<Point> = finals.iter().zip(&out.targets).map(|(f, q)| f - q).collect();
+        let walk = out.legs.iter().rposition(|l| l.walk && l.d.norm() > 1e-9);
+        let tumble = out.legs.iter().rposition(|l| !l.walk && l.d.norm() > 1e-9);
+        // Unknowns: dA (2), dB (2), dc (2, if free), dm (2, if free).
+        let c_free = !inst.centre.is_fixed();
+        let m_free = !inst.pose_fixed();
+        let cols = 4 + 2 * usize::from(c_free) + 2 * usize::from(m_free);
+        let mut j = nalgebra::DMatrix::<f64>::zeros(2 * n, cols);
+        let mut r = nalgebra::DVector::<f64>::zeros(2 * n);
+        for i in 0..n {
+            let (s, t) = (robots[i].primary_separation(), robots[i].tumble_length);
+            let vk = inst.vertices[choice.vertex_of[i]];
+            for axis in 0..2 {
+                let row = 2 * i + axis;
+                if walk.is_some() {
+                    j[(row, axis)] = s;
+                }
+                if tumble.is_some() {
+                    j[(row, 2 + axis)] = t;
+                }
+                let mut col = 4;
+                if c_free {
+                    j[(row, col + axis)] = -1.0;
+                    col += 2;
+                }
+                if m_free {
+                    let (cx, cy) = if axis == 0 { (-vk.x, vk.y) } else { (-vk.y, -vk.x) };
+                    j[(row, col)] = cx;
+                    j[(row, col + 1)] = cy;
+                }
+                r[row] = -(if axis == 0 { residual[i].x } else { residual[i].y });
+            }
+        }
+        let Ok(dx) = j.svd(true, true).solve(&r, 1e-12) else { return };
+        if dx.norm() > 1e-3 {
+            return;
+        }
+        if let Some(w) = walk {
+            out.legs[w].d += Point::new(dx[0], dx[1]);
+        }
+        if let Some(t) = tumble {
+            out.legs[t].d += Point::new(dx[2], dx[3]);
+        }
+        let mut col = 4;
+        let mut dc = Point::zeros();
+        if c_free {
+            dc = Point::new(dx[col], dx[col + 1]);
+            col += 2;
+        }
+        let dm = if m_free { Point::new(dx[col], dx[col + 1]) } else { Point::zeros() };
+        for i in 0..n {
+            let vk = inst.vertices[choice.vertex_of[i]];
+            out.targets[i] += dc + Point::new(dm.x * vk.x - dm.y * vk.y, dm.y * vk.x + dm.x * vk.y);
+        }
+    }
+}
+
 /// Solve the continuous part for `choice`: least pattern error first (when starts are given),
 /// then least time.
 pub fn solve(inst: &Instance, choice: &Choice) -> Result<Continuous, ContinuousFailure> {
-    let error_sq = min_error(inst, choice)?;
-    min_time(inst, choice, error_sq)
+    let (error_sq, state) = min_error(inst, choice)?;
+    min_time(inst, choice, error_sq, state)
 }

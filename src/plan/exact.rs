@@ -63,11 +63,7 @@ pub fn best_of(
             }
         }
     }
-    let best_error = errors
-        .iter()
-        .flatten()
-        .cloned()
-        .fold(f64::INFINITY, f64::min);
+    let best_error = errors.iter().flatten().map(|e| e.0).fold(f64::INFINITY, f64::min);
     if !best_error.is_finite() {
         return Err(PlanError::Infeasible(
             reason.unwrap_or_else(|| "no discrete choice is feasible".into()),
@@ -81,12 +77,17 @@ pub fn best_of(
     let tolerance = bound * 1e-6 + EXACT_ERROR_SQ;
     let mut best: Option<(Choice, Continuous)> = None;
     let mut convex = true;
+    let mut time_reason: Option<String> = None;
     for (c, e) in choices.iter().zip(&errors) {
-        let Some(e) = e else { continue };
+        let Some((e, state)) = e else { continue };
         if *e > bound + tolerance {
             continue;
         }
-        if let Ok(sol) = continuous::min_time(inst, c, bound) {
+        let timed = continuous::min_time(inst, c, bound, state.clone());
+        if let Err(ContinuousFailure::Infeasible(why) | ContinuousFailure::Solver(why)) = &timed {
+            time_reason.get_or_insert(why.clone());
+        }
+        if let Ok(sol) = timed {
             convex &= sol.convex;
             if best
                 .as_ref()
@@ -97,7 +98,7 @@ pub fn best_of(
         }
     }
     let (choice, sol) = best.ok_or_else(|| {
-        PlanError::Failed("the least-error choices have no feasible time solve".into())
+        PlanError::Infeasible(time_reason.unwrap_or_else(|| "no discrete choice has a feasible plan".into()))
     })?;
     Ok((choice, sol, convex))
 }

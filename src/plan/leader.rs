@@ -10,7 +10,7 @@
 //! vertex k. What the baseline misses it reports as error or failure, honestly.
 
 use super::choices::robot_of_kind;
-use super::continuous::{Choice, Continuous};
+use super::continuous::{Choice, Continuous, Leg};
 use super::instance::Instance;
 use super::{Candidate, PlanError, Planner};
 use crate::problem::StartRegion;
@@ -125,9 +125,7 @@ impl Planner for Leader {
             }
         }
         let continuous = Continuous {
-            b_pre: Point::zeros(),
-            a,
-            b,
+            legs: vec![Leg { walk: true, d: a }, Leg { walk: false, d: b }],
             starts,
             targets,
             errors: if exact {

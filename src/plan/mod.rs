@@ -188,41 +188,56 @@ impl Report {
     }
 }
 
-/// Turn a candidate into whole steps: the A path (with detours), then tumbles.
+/// Turn a candidate into whole steps, leg by leg: pivot walks around the forbidden discs of
+/// robot pairs, tumbles split over at most two headings.
 pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, String> {
     let robots = &cand.choice.robots;
     let cont = &cand.continuous;
     let seps: Vec<f64> = robots.iter().map(|r| r.primary_separation()).collect();
     let tumbles: Vec<f64> = robots.iter().map(|r| r.tumble_length).collect();
-    // Tumbles that make room, the pivot walk (around the discs of robot pairs), tumbles to the
-    // final place.
-    let after_pre: Vec<Point> = cont
-        .starts
-        .iter()
-        .zip(&tumbles)
-        .map(|(p, &t)| p + t * cont.b_pre)
-        .collect();
-    let discs = path::discs(
-        &seps,
-        &after_pre,
-        inst.limits.min_distance_mm,
-        inst.zigzag() + 1e-6,
-    );
-    let a_waypoints = path::waypoints(cont.a, &discs).ok_or_else(|| {
-        "no pivot walk keeps the minimum distance between robots (the start or formation lies too close)".to_string()
-    })?;
-    let margins: Vec<f64> = robots
-        .iter()
-        .map(|r| Instance::reach(r) + r.primary_separation() * inst.zigzag())
-        .collect();
+    let margins: Vec<f64> =
+        robots.iter().map(|r| Instance::reach(r) + r.primary_separation() * inst.zigzag()).collect();
     let mut builder = synthesis::Builder::new(inst, &seps, &tumbles, &cont.starts, margins);
-    builder.tumble_leg(cont.b_pre, true).map_err(|e| e.0)?;
-    for (k, &w) in a_waypoints.iter().enumerate() {
-        let last = k + 1 == a_waypoints.len();
-        builder.pivot_leg(w - builder.a, !last).map_err(|e| e.0)?;
+    // Legs shorter than 1e-6 are solver noise: fold each into a real leg of its kind.
+    let mut legs = cont.legs.clone();
+    for walk in [true, false] {
+        let real: Vec<usize> = (0..legs.len()).filter(|&k| legs[k].walk == walk && legs[k].d.norm() >= 1e-6).collect();
+        for k in 0..legs.len() {
+            if legs[k].walk == walk && legs[k].d.norm() < 1e-6 {
+                if let Some(&into) = real.iter().rev().find(|&&r| r < k).or(real.first()) {
+                    let d = legs[k].d;
+                    legs[into].d += d;
+                    legs[k].d = Point::zeros();
+                }
+            }
+        }
     }
-    let rest = cont.b_pre + cont.b - builder.b;
-    builder.tumble_leg(rest, false).map_err(|e| e.0)?;
+    let (mut a_target, mut b_target) = (Point::zeros(), Point::zeros());
+    let mut a_waypoints = Vec::new();
+    for leg in &legs {
+        if leg.d.norm() == 0.0 {
+            continue;
+        }
+        if leg.walk {
+            a_target += leg.d;
+            // Waypoints from here, relative to the robots' current places.
+            let here: Vec<Point> = (0..robots.len())
+                .map(|i| cont.starts[i] + seps[i] * builder.a + tumbles[i] * builder.b)
+                .collect();
+            let discs = path::discs(&seps, &here, inst.limits.min_distance_mm, inst.zigzag() + 1e-6);
+            let origin = builder.a;
+            let ways = path::waypoints(a_target - origin, &discs).ok_or_else(|| {
+                "no pivot walk keeps the minimum distance between robots (a station lies too close)".to_string()
+            })?;
+            for &w in &ways {
+                builder.pivot_leg(origin + w - builder.a, false).map_err(|e| e.0)?;
+                a_waypoints.push(origin + w);
+            }
+        } else {
+            b_target += leg.d;
+            builder.tumble_leg(b_target - builder.b, false).map_err(|e| e.0)?;
+        }
+    }
     Ok(Plan {
         robots: robots.clone(),
         starts: cont.starts.clone(),
@@ -235,12 +250,45 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, String> {
     })
 }
 
+/// Reasons a problem has no plan whatever the planner: checked before planning.
+pub fn precheck(inst: &Instance) -> Option<String> {
+    let r_min = continuous::min_radius(inst);
+    if r_min > inst.radius.max * (1.0 + 1e-12) {
+        let spacing = inst.min_vertex_spacing() * inst.radius.max;
+        return Some(format!(
+            "the pattern's vertices are {spacing:.3} mm apart at its largest radius ({} mm), closer than the minimum distance {} mm",
+            inst.radius.max, inst.limits.min_distance_mm
+        ));
+    }
+    if let Some(crate::problem::StartRegion::Rectangle { min, max }) = inst.start_region {
+        let designed = inst.slots.iter().filter(|s| s.start.is_none()).count();
+        let r = inst.limits.min_distance_mm;
+        // Disjoint discs of radius r/2 about the starts lie in the region grown by r/2, so
+        // their total area is at most that region's: A + P r/2 + pi r^2 / 4.
+        let (w, h, rho) = (max.x - min.x, max.y - min.y, r / 2.0);
+        let grown = w * h + 2.0 * (w + h) * rho + std::f64::consts::PI * rho * rho;
+        let capacity = grown / (std::f64::consts::PI * rho * rho);
+        if r > 0.0 && (designed as f64) > capacity.floor().max(1.0) {
+            return Some(format!(
+                "{designed} robots cannot start {r} mm apart inside the {:.1} x {:.1} mm start region (at most {} fit)",
+                max.x - min.x,
+                max.y - min.y,
+                capacity.floor()
+            ));
+        }
+    }
+    None
+}
+
 /// Plan `problem` with `planner`, then verify by simulation.
 pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
     let clock = Instant::now();
     let inst = Instance::new(problem);
     let name = planner.name();
     let ms = |c: &Instant| c.elapsed().as_secs_f64() * 1e3;
+    if let Some(why) = precheck(&inst) {
+        return Report::without_plan(&problem.name, name, Status::Infeasible, why, ms(&clock));
+    }
     let cand = match planner.plan(&inst) {
         Ok(c) => c,
         Err(PlanError::Infeasible(why)) => {

@@ -12,7 +12,7 @@
 //! improve it while they help.
 
 use super::choices::{self, assignment_is_free, kind_columns, open_slots};
-use super::continuous::{self, Choice, Continuous, EXACT_ERROR_SQ};
+use super::continuous::{self, min_radius, Choice, Continuous, EXACT_ERROR_SQ};
 use super::instance::Instance;
 use super::{Candidate, PlanError, Planner};
 use crate::problem::StartRegion;
@@ -374,13 +374,10 @@ fn relax(
                 inst.workspace.height
             } / 2.0
                 - reach;
-            let pre = vec![(px, 1.0), (b0 + axis, t)];
-            let mut formation = pivot.clone();
-            formation.extend(pre.iter().cloned());
-            prog.bound_expr(pre, -half, half);
-            let mut fin = formation.clone();
-            fin.push((b + axis, t));
-            prog.bound_expr(formation, -half, half);
+            // Only the final station: the intermediate ones depend on how the motion is
+            // split into legs, which the relaxation leaves open.
+            let mut fin = pivot.clone();
+            fin.extend([(px, 1.0), (b0 + axis, t), (b + axis, t)]);
             prog.bound_expr(fin, -half, half);
             pivot.clear();
         }
@@ -419,15 +416,6 @@ fn relax(
     })
 }
 
-fn min_radius(inst: &Instance) -> f64 {
-    let spacing = inst.min_vertex_spacing();
-    let by_distance = if spacing.is_finite() && spacing > 0.0 {
-        inst.limits.min_distance_mm / spacing
-    } else {
-        0.0
-    };
-    inst.radius.min.max(by_distance)
-}
 
 /// Pose constraints on m when it enters linearly; the lower scale bound under a free rotation
 /// (non-convex) is dropped, which keeps the program a relaxation.
@@ -487,6 +475,14 @@ fn round(inst: &Instance, r: &Relaxation) -> Choice {
 /// Objective of a repaired choice: (squared error, time steps), lexicographic.
 fn evaluate(inst: &Instance, choice: &Choice) -> Option<Continuous> {
     continuous::solve(inst, choice).ok()
+}
+
+/// Why the continuous part of `choice` fails, for reports.
+fn failure(inst: &Instance, choice: &Choice) -> String {
+    match continuous::solve(inst, choice) {
+        Err(continuous::ContinuousFailure::Infeasible(w) | continuous::ContinuousFailure::Solver(w)) => w,
+        Ok(_) => "the rounded choice is feasible".into(),
+    }
 }
 
 fn better(a: &Continuous, b: &Continuous) -> bool {
@@ -788,9 +784,10 @@ impl Planner for Relaxed {
                 }
             }
         }
-        let (mut choice, mut sol) = best.ok_or_else(|| {
-            PlanError::Failed("no rounded choice has a feasible continuous part".into())
-        })?;
+        let Some((mut choice, mut sol)) = best else {
+            let why = failure(inst, &round(inst, &relaxations[0]));
+            return Err(PlanError::Infeasible(format!("every rounded choice fails: {why}")));
+        };
         // Pairwise swaps, first improvement, within the budget, unless the bound is met.
         let mut budget = if closes_gap(&Some((choice.clone(), sol.clone()))) {
             0

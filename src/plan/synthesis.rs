@@ -79,8 +79,7 @@ impl<'a> Builder<'a> {
     /// Turn the heading to `target` (mod 360).
     fn turn_to(&mut self, target: f64) -> Result<(), SynthesisError> {
         let delta = wrap_deg(target - self.heading);
-        // Below this a turn moves no robot by more than ~1e-7 mm over the workspace.
-        if delta.abs() < 1e-7 {
+        if delta.abs() < 1e-10 {
             return Ok(());
         }
         if self.inst.limits.turn_in_place {
