@@ -86,3 +86,241 @@ pub fn write_csv_file(
         })
     })
 }
+
+/// `assignment.csv`: one row per robot.
+#[derive(Serialize)]
+struct AssignmentRow<'a> {
+    robot: &'a str,
+    pivot_separation_mm: f64,
+    tumble_length_mm: f64,
+    start_x_mm: f64,
+    start_y_mm: f64,
+    target_x_mm: f64,
+    target_y_mm: f64,
+    final_x_mm: f64,
+    final_y_mm: f64,
+    error_mm: f64,
+}
+
+/// `assignment.csv` of a verified plan.
+pub fn write_assignment_csv(
+    out: &mut dyn Write,
+    plan: &crate::plan::Plan,
+    v: &crate::verify::Verification,
+) -> Result<(), csv::Error> {
+    let mut w = csv::Writer::from_writer(out);
+    for (i, r) in plan.robots.iter().enumerate() {
+        w.serialize(AssignmentRow {
+            robot: &r.name,
+            pivot_separation_mm: r.primary_separation(),
+            tumble_length_mm: r.tumble_length,
+            start_x_mm: plan.starts[i].x,
+            start_y_mm: plan.starts[i].y,
+            target_x_mm: plan.targets[i].x,
+            target_y_mm: plan.targets[i].y,
+            final_x_mm: v.finals[i].x,
+            final_y_mm: v.finals[i].y,
+            error_mm: v.errors[i],
+        })?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct ScheduleRow {
+    step: usize,
+    primitive: &'static str,
+    pivot: Option<&'static str>,
+    angle_deg: Option<f64>,
+    sense: Option<i32>,
+    heading_deg: f64,
+    t_start_s: f64,
+    t_end_s: f64,
+}
+
+/// `schedule.csv`: one row per primitive, with the heading before it.
+pub fn write_schedule_csv(out: &mut dyn Write, plan: &crate::plan::Plan) -> Result<(), csv::Error> {
+    use crate::motion::{PivotEnd, Primitive};
+    let mut w = csv::Writer::from_writer(out);
+    let mut heading = plan.heading_deg;
+    let mut t = 0.0;
+    for (k, step) in plan.schedule.steps.iter().enumerate() {
+        let (pivot, angle_deg, sense) = match step.primitive {
+            Primitive::Pivot { end, sweep_deg, .. } => (
+                Some(if end == PivotEnd::S { "S" } else { "N" }),
+                Some(sweep_deg),
+                None,
+            ),
+            Primitive::Tumble { sense } => (None, None, Some(sense.sign() as i32)),
+            Primitive::Turn { angle_deg } => (None, Some(angle_deg), None),
+        };
+        w.serialize(ScheduleRow {
+            step: k,
+            primitive: step.primitive.kind(),
+            pivot,
+            angle_deg,
+            sense,
+            heading_deg: heading,
+            t_start_s: t,
+            t_end_s: t + step.duration_s,
+        })?;
+        heading += step.primitive.heading_change();
+        t += step.duration_s;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct FieldRow {
+    t_s: f64,
+    #[serde(rename = "bx_mT")]
+    bx: f64,
+    #[serde(rename = "by_mT")]
+    by: f64,
+    #[serde(rename = "bz_mT")]
+    bz: f64,
+    #[serde(rename = "ix_A")]
+    ix: f64,
+    #[serde(rename = "iy_A")]
+    iy: f64,
+    #[serde(rename = "iz_A")]
+    iz: f64,
+}
+
+/// `field.csv`: the coil field and currents in time.
+pub fn write_field_csv(
+    out: &mut dyn Write,
+    field: &[crate::field::FieldSample],
+    currents: &[crate::field::CurrentSample],
+) -> Result<(), csv::Error> {
+    let mut w = csv::Writer::from_writer(out);
+    for (f, c) in field.iter().zip(currents) {
+        w.serialize(FieldRow {
+            t_s: f.t_s,
+            bx: f.bx_mt,
+            by: f.by_mt,
+            bz: f.bz_mt,
+            ix: c.ix_a,
+            iy: c.iy_a,
+            iz: c.iz_a,
+        })?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// One row of `summary.csv`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SummaryRow {
+    pub problem: String,
+    pub planner: String,
+    pub status: String,
+    pub robots: usize,
+    pub steps: usize,
+    pub duration_s: f64,
+    pub max_error_mm: Option<f64>,
+    /// Smallest clearance of a footprint to a wall or obstacle (mm).
+    pub min_clearance_mm: Option<f64>,
+    pub objective: Option<f64>,
+    pub lower_bound: Option<f64>,
+    pub solve_ms: f64,
+    pub min_robot_distance_mm: Option<f64>,
+    pub gap: Option<f64>,
+    pub reason: String,
+}
+
+impl SummaryRow {
+    pub fn of(report: &crate::plan::Report) -> SummaryRow {
+        let v = report.verification.as_ref();
+        let finite = |x: f64| x.is_finite().then_some(x);
+        SummaryRow {
+            problem: report.problem.clone(),
+            planner: report.planner.clone(),
+            status: report.status.as_str().to_string(),
+            robots: report.plan.as_ref().map_or(0, |p| p.robots.len()),
+            steps: report.steps(),
+            duration_s: report.duration_s(),
+            max_error_mm: v.map(|v| v.max_error_mm),
+            min_clearance_mm: v
+                .and_then(|v| finite(v.min_wall_clearance_mm.min(v.min_obstacle_clearance_mm))),
+            objective: report.objective,
+            lower_bound: report.lower_bound,
+            solve_ms: report.solve_ms,
+            min_robot_distance_mm: v.and_then(|v| finite(v.min_pair_distance_mm)),
+            gap: report.gap,
+            reason: report.reason.clone().unwrap_or_default(),
+        }
+    }
+
+    /// A row for a file that could not be read or planned at all.
+    pub fn refused(problem: &str, planner: &str, reason: String) -> SummaryRow {
+        SummaryRow {
+            problem: problem.into(),
+            planner: planner.into(),
+            status: "invalid".into(),
+            robots: 0,
+            steps: 0,
+            duration_s: 0.0,
+            max_error_mm: None,
+            min_clearance_mm: None,
+            objective: None,
+            lower_bound: None,
+            solve_ms: 0.0,
+            min_robot_distance_mm: None,
+            gap: None,
+            reason,
+        }
+    }
+}
+
+/// `summary.csv` for a batch.
+pub fn write_summary_csv(out: &mut dyn Write, rows: &[SummaryRow]) -> Result<(), csv::Error> {
+    let mut w = csv::Writer::from_writer(out);
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// Write every output of one report into `dir`: assignment, schedule, field, trajectory (when
+/// there is a plan) and the figure (always). Each file is written whole or not at all.
+pub fn write_report_dir(
+    dir: &Path,
+    problem: &crate::problem::Problem,
+    report: &crate::plan::Report,
+) -> Result<(), ExportError> {
+    let io = |source| ExportError::Io {
+        path: dir.to_path_buf(),
+        source,
+    };
+    std::fs::create_dir_all(dir).map_err(io)?;
+    if let (Some(plan), Some(v)) = (&report.plan, &report.verification) {
+        write_csv_file(&dir.join("assignment.csv"), |w| {
+            write_assignment_csv(w, plan, v)
+        })?;
+        write_csv_file(&dir.join("schedule.csv"), |w| write_schedule_csv(w, plan))?;
+        if let Some(t) = &report.trajectory {
+            write_csv_file(&dir.join("trajectory.csv"), |w| {
+                write_trajectory_csv(w, &plan.robots, t)
+            })?;
+        }
+        if let Some((f, c)) = &report.field {
+            write_csv_file(&dir.join("field.csv"), |w| write_field_csv(w, f, c))?;
+        }
+    }
+    let svg = crate::figure::plan_svg(problem, report).map_err(|e| ExportError::Io {
+        path: dir.join("figure.svg"),
+        source: std::io::Error::other(e.to_string()),
+    })?;
+    let path = dir.join("figure.svg");
+    write_atomically(&path, |w| {
+        w.write_all(svg.as_bytes())
+            .map_err(|source| ExportError::Io {
+                path: path.clone(),
+                source,
+            })
+    })
+}

@@ -36,15 +36,23 @@ enum Command {
         #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=10_000))]
         samples_per_step: u32,
     },
-    /// Plan problem files (or folders of them) and verify every plan by simulation.
+    /// Plan problem files (or folders of them), verify every plan by simulation, and with
+    /// --out write each plan's CSV files and figure plus summary.csv.
     Solve {
         /// Problem files or folders.
         #[arg(required = true)]
         paths: Vec<PathBuf>,
-        /// Planner: leader, relaxed or exact (default: the file's `planner`, else relaxed).
+        /// Planners, comma-separated: leader, relaxed, exact (default: the file's `planner`,
+        /// else relaxed).
+        #[arg(long, value_delimiter = ',')]
+        planner: Vec<String>,
+        /// Folder for DIR/<problem>/<planner>/*.csv, figure.svg and DIR/summary.csv.
         #[arg(long)]
-        planner: Option<String>,
-        /// Output format of the summary.
+        out: Option<PathBuf>,
+        /// Problems solved in parallel (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Output format of the summary on standard output.
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
@@ -55,9 +63,12 @@ enum Command {
     },
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
+#[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
 enum Format {
+    /// A readable report per problem.
     Text,
+    /// One line per problem and planner.
+    Brief,
 }
 
 /// Everything that can make a command fail, mapped to exit codes in `exit_code`.
@@ -98,8 +109,10 @@ fn main() -> ExitCode {
         Command::Solve {
             paths,
             planner,
+            out,
+            jobs,
             format,
-        } => solve(&paths, planner.as_deref(), format),
+        } => solve(&paths, &planner, out.as_deref(), jobs, format),
         Command::Controllability { file } => controllability(&file),
     };
     match result {
@@ -169,8 +182,15 @@ fn check(paths: &[PathBuf]) -> Result<(), Failure> {
     Ok(())
 }
 
-fn solve(paths: &[PathBuf], planner: Option<&str>, _format: Format) -> Result<(), Failure> {
-    if let Some(name) = planner {
+fn solve(
+    paths: &[PathBuf],
+    planners: &[String],
+    out: Option<&Path>,
+    jobs: Option<usize>,
+    format: Format,
+) -> Result<(), Failure> {
+    use rayon::prelude::*;
+    for name in planners {
         if plan::planner(name).is_none() {
             return Err(Failure::Usage(format!(
                 "unknown planner '{name}' (known: {})",
@@ -183,35 +203,115 @@ fn solve(paths: &[PathBuf], planner: Option<&str>, _format: Format) -> Result<()
         collect_toml(p, &mut files)?;
     }
     files.retain(|f| !is_schedule(f));
-    let mut unsolved = 0;
-    for file in &files {
-        let problem = match input::load_problem(file) {
-            Ok(p) => p,
-            Err(e) => {
-                unsolved += 1;
-                eprintln!("refused {e}");
-                continue;
+    // Every (file, planner) pair is one job.
+    let jobs_list: Vec<(PathBuf, Option<String>)> = files
+        .iter()
+        .flat_map(|f| {
+            if planners.is_empty() {
+                vec![(f.clone(), None)]
+            } else {
+                planners
+                    .iter()
+                    .map(|p| (f.clone(), Some(p.clone())))
+                    .collect()
             }
-        };
-        let name = planner.or(problem.planner.as_deref()).unwrap_or("relaxed");
-        let Some(p) = plan::planner(name) else {
-            unsolved += 1;
-            eprintln!("{}: planner: unknown planner '{name}'", file.display());
-            continue;
-        };
-        let report = plan::solve(&problem, p.as_ref());
-        if !matches!(
-            report.status,
-            plan::Status::Solved | plan::Status::Approximate
-        ) {
+        })
+        .collect();
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::new(jobs_list.len() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.unwrap_or(0))
+        .build()
+        .map_err(|e| Failure::Usage(format!("--jobs: {e}")))?;
+    let results: Vec<(export::SummaryRow, String, bool)> = pool.install(|| {
+        jobs_list
+            .par_iter()
+            .map(|(file, planner)| {
+                let outcome = solve_one(file, planner.as_deref(), out);
+                bar.inc(1);
+                outcome
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let mut unsolved = 0;
+    for (row, text, ok) in &results {
+        if !ok {
             unsolved += 1;
         }
-        print!("{}", report::text(&report));
+        if format == Format::Text {
+            print!("{text}");
+        } else {
+            println!(
+                "{} [{}]: {} ({} steps, {:.1} s)",
+                row.problem, row.planner, row.status, row.steps, row.duration_s
+            );
+        }
+    }
+    if let Some(dir) = out {
+        let rows: Vec<export::SummaryRow> = results.iter().map(|r| r.0.clone()).collect();
+        export::write_csv_file(&dir.join("summary.csv"), |w| {
+            export::write_summary_csv(w, &rows)
+        })?;
+        eprintln!("wrote {}", dir.join("summary.csv").display());
     }
     if unsolved > 0 {
-        return Err(Failure::Unsolved(unsolved, files.len()));
+        return Err(Failure::Unsolved(unsolved, results.len()));
     }
     Ok(())
+}
+
+/// Solve one file with one planner: its summary row, its text report, and whether it solved.
+fn solve_one(
+    file: &Path,
+    planner: Option<&str>,
+    out: Option<&Path>,
+) -> (export::SummaryRow, String, bool) {
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let problem = match input::load_problem(file) {
+        Ok(p) => p,
+        Err(e) => {
+            let name = planner.unwrap_or("relaxed");
+            return (
+                export::SummaryRow::refused(&stem, name, e.to_string()),
+                format!("refused {e}\n"),
+                false,
+            );
+        }
+    };
+    let name = planner
+        .or(problem.planner.as_deref())
+        .unwrap_or("relaxed")
+        .to_string();
+    let Some(p) = plan::planner(&name) else {
+        let why = format!("{}: planner: unknown planner '{name}'", file.display());
+        return (
+            export::SummaryRow::refused(&problem.name, &name, why.clone()),
+            why + "\n",
+            false,
+        );
+    };
+    let report = plan::solve(&problem, p.as_ref());
+    let ok = matches!(
+        report.status,
+        plan::Status::Solved | plan::Status::Approximate
+    );
+    let mut text = report::text(&report);
+    if let Some(dir) = out {
+        if let Err(e) =
+            export::write_report_dir(&dir.join(&problem.name).join(&name), &problem, &report)
+        {
+            text.push_str(&format!("  export failed: {e}\n"));
+            return (export::SummaryRow::of(&report), text, false);
+        }
+    }
+    (export::SummaryRow::of(&report), text, ok)
 }
 
 fn simulate(schedule: &Path, out: Option<&Path>, samples_per_step: usize) -> Result<(), Failure> {

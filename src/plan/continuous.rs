@@ -72,7 +72,11 @@ impl Continuous {
             .zip(&self.starts)
             .map(|(r, p)| {
                 self.legs[..k].iter().fold(*p, |q, l| {
-                    q + if l.walk { r.primary_separation() } else { r.tumble_length } * l.d
+                    q + if l.walk {
+                        r.primary_separation()
+                    } else {
+                        r.tumble_length
+                    } * l.d
                 })
             })
             .collect()
@@ -145,11 +149,23 @@ impl Model<'_> {
         let inst = self.inst;
         let n = inst.n();
         let mut prog = Program::new();
-        let legs: Vec<(usize, usize)> = LEG_KINDS.iter().map(|_| (prog.add_vars(2), prog.add_vars(1))).collect();
-        let v = Vars { legs, c: prog.add_vars(2), m: prog.add_vars(2), p: prog.add_vars(2 * n), e: prog.add_vars(2 * n) };
+        let legs: Vec<(usize, usize)> = LEG_KINDS
+            .iter()
+            .map(|_| (prog.add_vars(2), prog.add_vars(1)))
+            .collect();
+        let v = Vars {
+            legs,
+            c: prog.add_vars(2),
+            m: prog.add_vars(2),
+            p: prog.add_vars(2 * n),
+            e: prog.add_vars(2 * n),
+        };
         let w_a = inst.pivot_cost();
         for (k, &(d, t)) in v.legs.iter().enumerate() {
-            prog.norm_le((lin(&[(t, 1.0)]), 0.0), vec![(lin(&[(d, 1.0)]), 0.0), (lin(&[(d + 1, 1.0)]), 0.0)]);
+            prog.norm_le(
+                (lin(&[(t, 1.0)]), 0.0),
+                vec![(lin(&[(d, 1.0)]), 0.0), (lin(&[(d + 1, 1.0)]), 0.0)],
+            );
             let w = if LEG_KINDS[k] { w_a } else { 1.0 } * (1.0 + OPTIONAL_LEG[k]);
             match stage {
                 // A tiny time term picks the fastest among equally good poses.
@@ -177,7 +193,11 @@ impl Model<'_> {
                 let mut station = lin(&[(p, 1.0)]);
                 for (k, &(d, _)) in v.legs.iter().enumerate() {
                     station.push((d + axis, Self::leg_scale(robot, LEG_KINDS[k])));
-                    let (l, h) = if axis == 0 { (lo.x, hi.x) } else { (lo.y, hi.y) };
+                    let (l, h) = if axis == 0 {
+                        (lo.x, hi.x)
+                    } else {
+                        (lo.y, hi.y)
+                    };
                     prog.bound_expr(station.clone(), l, h);
                 }
                 // The last station is the pattern plus error.
@@ -214,7 +234,13 @@ impl Model<'_> {
         prog.bound(v.c + 1, inst.centre.y.min, inst.centre.y.max);
         if let Some(fc) = inst.formation_centre {
             // The formation (before the last tumble leg) centred within its box.
-            let t = self.choice.robots.iter().map(|r| r.tumble_length).sum::<f64>() / n as f64;
+            let t = self
+                .choice
+                .robots
+                .iter()
+                .map(|r| r.tumble_length)
+                .sum::<f64>()
+                / n as f64;
             let (last, _) = v.legs[LEG_KINDS.len() - 1];
             prog.bound_expr(lin(&[(v.c, 1.0), (last, -t)]), fc.x.min, fc.x.max);
             prog.bound_expr(lin(&[(v.c + 1, 1.0), (last + 1, -t)]), fc.y.min, fc.y.max);
@@ -226,7 +252,10 @@ impl Model<'_> {
             prog.eq(lin(&[(v.m, -u.y), (v.m + 1, u.x)]), 0.0);
             prog.bound_expr(lin(&[(v.m, u.x), (v.m + 1, u.y)]), r_min, inst.radius.max);
         } else {
-            prog.norm_le((Vec::new(), inst.radius.max), vec![(lin(&[(v.m, 1.0)]), 0.0), (lin(&[(v.m + 1, 1.0)]), 0.0)]);
+            prog.norm_le(
+                (Vec::new(), inst.radius.max),
+                vec![(lin(&[(v.m, 1.0)]), 0.0), (lin(&[(v.m + 1, 1.0)]), 0.0)],
+            );
             if rot.max - rot.min < 180.0 {
                 let (u1, u2) = (heading_vector(rot.min), heading_vector(rot.max));
                 // cross(u1, m) >= 0 and cross(m, u2) >= 0.
@@ -279,14 +308,38 @@ impl Model<'_> {
         let n = self.inst.n();
         let pt = |k: usize| Point::new(x[k], x[k + 1]);
         let (c, m) = (pt(v.c), pt(v.m));
-        let legs: Vec<Leg> = v.legs.iter().zip(LEG_KINDS).map(|(&(d, _), walk)| Leg { walk, d: pt(d) }).collect();
-        let targets: Vec<Point> = (0..n).map(|i| self.inst.target(self.choice.vertex_of[i], c, m)).collect();
-        let starts: Vec<Point> = (0..n).map(|i| self.inst.slots[i].start.unwrap_or_else(|| pt(v.p + 2 * i))).collect();
+        let legs: Vec<Leg> = v
+            .legs
+            .iter()
+            .zip(LEG_KINDS)
+            .map(|(&(d, _), walk)| Leg { walk, d: pt(d) })
+            .collect();
+        let targets: Vec<Point> = (0..n)
+            .map(|i| self.inst.target(self.choice.vertex_of[i], c, m))
+            .collect();
+        let starts: Vec<Point> = (0..n)
+            .map(|i| self.inst.slots[i].start.unwrap_or_else(|| pt(v.p + 2 * i)))
+            .collect();
         let w_a = self.inst.pivot_cost();
-        let time_steps = legs.iter().map(|l| if l.walk { w_a } else { 1.0 } * l.d.norm()).sum();
-        let mut out = Continuous { legs, starts, targets, errors: Vec::new(), time_steps, error_sq: 0.0, convex: true };
+        let time_steps = legs
+            .iter()
+            .map(|l| if l.walk { w_a } else { 1.0 } * l.d.norm())
+            .sum();
+        let mut out = Continuous {
+            legs,
+            starts,
+            targets,
+            errors: Vec::new(),
+            time_steps,
+            error_sq: 0.0,
+            convex: true,
+        };
         let finals = out.station(&self.choice.robots, LEG_KINDS.len());
-        out.errors = finals.iter().zip(&out.targets).map(|(f, q)| f - q).collect();
+        out.errors = finals
+            .iter()
+            .zip(&out.targets)
+            .map(|(f, q)| f - q)
+            .collect();
         out.error_sq = out.errors.iter().map(|e| e.norm_squared()).sum();
         out
     }
@@ -304,27 +357,45 @@ impl Model<'_> {
                 for j in i + 1..pos.len() {
                     let d = pos[i] - pos[j];
                     let ds = robots[i].primary_separation() - robots[j].primary_separation();
-                    if d.norm() >= self.clearance(ds) - 1e-7 || cuts.iter().any(|c| c.i == i && c.j == j && c.station == k) {
+                    if d.norm() >= self.clearance(ds) - 1e-7
+                        || cuts.iter().any(|c| c.i == i && c.j == j && c.station == k)
+                    {
                         continue;
                     }
                     // A given start pair cannot move apart at station 0.
-                    if k == 0 && self.inst.slots[i].start.is_some() && self.inst.slots[j].start.is_some() {
+                    if k == 0
+                        && self.inst.slots[i].start.is_some()
+                        && self.inst.slots[j].start.is_some()
+                    {
                         continue;
                     }
                     let normal = if d.norm() > 1e-9 {
                         d / d.norm()
                     } else {
                         let f = sol.targets[i] - sol.targets[j];
-                        if f.norm() > 1e-9 { f / f.norm() } else { Point::new(1.0, 0.0) }
+                        if f.norm() > 1e-9 {
+                            f / f.norm()
+                        } else {
+                            Point::new(1.0, 0.0)
+                        }
                     };
-                    out.push(Cut { i, j, station: k, normal });
+                    out.push(Cut {
+                        i,
+                        j,
+                        station: k,
+                        normal,
+                    });
                 }
             }
         }
         out
     }
 
-    fn solve_stage(&self, stage: Stage, mut state: Linearisation) -> Result<(Continuous, Linearisation), ContinuousFailure> {
+    fn solve_stage(
+        &self,
+        stage: Stage,
+        mut state: Linearisation,
+    ) -> Result<(Continuous, Linearisation), ContinuousFailure> {
         let mut pending: Vec<Cut> = Vec::new();
         let r_min = self.min_radius();
         let free_rotation = !self.inst.rotation_deg.is_fixed();
@@ -340,8 +411,13 @@ impl Model<'_> {
                 // A cut at the current direction can be the wrong side to push a pair apart
                 // (a narrow start band, say): try the new cuts turned.
                 for angle in [60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 30.0, -30.0] {
-                    let turned: Vec<Cut> =
-                        pending.iter().map(|c| Cut { normal: crate::sim::rotate(c.normal, angle), ..*c }).collect();
+                    let turned: Vec<Cut> = pending
+                        .iter()
+                        .map(|c| Cut {
+                            normal: crate::sim::rotate(c.normal, angle),
+                            ..*c
+                        })
+                        .collect();
                     let (s2, v2) = attempt(&turned, &state);
                     if s2.status == SolveStatus::Solved {
                         (sol, v, pending) = (s2, v2, turned);
@@ -352,7 +428,10 @@ impl Model<'_> {
             match sol.status {
                 SolveStatus::Solved => {}
                 SolveStatus::Infeasible => {
-                    let why = if state.cuts.is_empty() && pending.is_empty() && state.scale_dir.is_none() {
+                    let why = if state.cuts.is_empty()
+                        && pending.is_empty()
+                        && state.scale_dir.is_none()
+                    {
                         "the constraints (start region, workspace, pose bounds, targets) admit no solution".to_string()
                     } else {
                         "no solution found that keeps the minimum distance between robots at every station".to_string()
@@ -391,23 +470,43 @@ impl Model<'_> {
 /// vertices.
 pub fn min_radius(inst: &Instance) -> f64 {
     let spacing = inst.min_vertex_spacing();
-    let by_distance = if spacing.is_finite() && spacing > 0.0 { inst.limits.min_distance_mm / spacing } else { 0.0 };
+    let by_distance = if spacing.is_finite() && spacing > 0.0 {
+        inst.limits.min_distance_mm / spacing
+    } else {
+        0.0
+    };
     inst.radius.min.max(by_distance)
 }
 
 /// Least squared pattern error for `choice` (mm^2; zero when the starts are all designed) and
 /// the linearisation it needed.
-pub fn min_error(inst: &Instance, choice: &Choice) -> Result<(f64, Linearisation), ContinuousFailure> {
+pub fn min_error(
+    inst: &Instance,
+    choice: &Choice,
+) -> Result<(f64, Linearisation), ContinuousFailure> {
     if inst.slots.iter().all(|s| s.start.is_none()) {
         return Ok((0.0, Linearisation::default()));
     }
-    let (first, state) = Model { inst, choice }.solve_stage(Stage::Error, Linearisation::default())?;
-    Ok((if first.error_sq <= EXACT_ERROR_SQ { 0.0 } else { first.error_sq }, state))
+    let (first, state) =
+        Model { inst, choice }.solve_stage(Stage::Error, Linearisation::default())?;
+    Ok((
+        if first.error_sq <= EXACT_ERROR_SQ {
+            0.0
+        } else {
+            first.error_sq
+        },
+        state,
+    ))
 }
 
 /// Least time for `choice` with squared pattern error at most `error_sq`, starting from the
 /// error stage's linearisation.
-pub fn min_time(inst: &Instance, choice: &Choice, error_sq: f64, state: Linearisation) -> Result<Continuous, ContinuousFailure> {
+pub fn min_time(
+    inst: &Instance,
+    choice: &Choice,
+    error_sq: f64,
+    state: Linearisation,
+) -> Result<Continuous, ContinuousFailure> {
     let (mut out, _) = Model { inst, choice }.solve_stage(Stage::Time { error_sq }, state)?;
     if error_sq <= EXACT_ERROR_SQ {
         polish(inst, choice, &mut out);
@@ -425,17 +524,25 @@ fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous) {
     let n = robots.len();
     for _ in 0..2 {
         let finals = out.station(robots, out.legs.len());
-        let residual: Vec<Point> = finals.iter().zip(&out.targets).map(|(f, q)| f - q).collect();
-        for i in 0..n {
-            if inst.slots[i].start.is_none() {
-                out.starts[i] -= residual[i];
+        let residual: Vec<Point> = finals
+            .iter()
+            .zip(&out.targets)
+            .map(|(f, q)| f - q)
+            .collect();
+        for ((slot, start), r) in inst.slots.iter().zip(out.starts.iter_mut()).zip(&residual) {
+            if slot.start.is_none() {
+                *start -= r;
             }
         }
         if inst.slots.iter().all(|s| s.start.is_none()) {
             return;
         }
         let finals = out.station(robots, out.legs.len());
-        let residual: Vec<Point> = finals.iter().zip(&out.targets).map(|(f, q)| f - q).collect();
+        let residual: Vec<Point> = finals
+            .iter()
+            .zip(&out.targets)
+            .map(|(f, q)| f - q)
+            .collect();
         let walk = out.legs.iter().rposition(|l| l.walk && l.d.norm() > 1e-9);
         let tumble = out.legs.iter().rposition(|l| !l.walk && l.d.norm() > 1e-9);
         // Unknowns: dA (2), dB (2), dc (2, if free), dm (2, if free).
@@ -461,14 +568,24 @@ fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous) {
                     col += 2;
                 }
                 if m_free {
-                    let (cx, cy) = if axis == 0 { (-vk.x, vk.y) } else { (-vk.y, -vk.x) };
+                    let (cx, cy) = if axis == 0 {
+                        (-vk.x, vk.y)
+                    } else {
+                        (-vk.y, -vk.x)
+                    };
                     j[(row, col)] = cx;
                     j[(row, col + 1)] = cy;
                 }
-                r[row] = -(if axis == 0 { residual[i].x } else { residual[i].y });
+                r[row] = -(if axis == 0 {
+                    residual[i].x
+                } else {
+                    residual[i].y
+                });
             }
         }
-        let Ok(dx) = j.svd(true, true).solve(&r, 1e-12) else { return };
+        let Ok(dx) = j.svd(true, true).solve(&r, 1e-12) else {
+            return;
+        };
         if dx.norm() > 1e-3 {
             return;
         }
@@ -484,7 +601,11 @@ fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous) {
             dc = Point::new(dx[col], dx[col + 1]);
             col += 2;
         }
-        let dm = if m_free { Point::new(dx[col], dx[col + 1]) } else { Point::zeros() };
+        let dm = if m_free {
+            Point::new(dx[col], dx[col + 1])
+        } else {
+            Point::zeros()
+        };
         for i in 0..n {
             let vk = inst.vertices[choice.vertex_of[i]];
             out.targets[i] += dc + Point::new(dm.x * vk.x - dm.y * vk.y, dm.y * vk.x + dm.x * vk.y);

@@ -63,7 +63,11 @@ pub fn best_of(
             }
         }
     }
-    let best_error = errors.iter().flatten().map(|e| e.0).fold(f64::INFINITY, f64::min);
+    let best_error = errors
+        .iter()
+        .flatten()
+        .map(|e| e.0)
+        .fold(f64::INFINITY, f64::min);
     if !best_error.is_finite() {
         return Err(PlanError::Infeasible(
             reason.unwrap_or_else(|| "no discrete choice is feasible".into()),
@@ -98,7 +102,9 @@ pub fn best_of(
         }
     }
     let (choice, sol) = best.ok_or_else(|| {
-        PlanError::Infeasible(time_reason.unwrap_or_else(|| "no discrete choice has a feasible plan".into()))
+        PlanError::Infeasible(
+            time_reason.unwrap_or_else(|| "no discrete choice has a feasible plan".into()),
+        )
     })?;
     Ok((choice, sol, convex))
 }

@@ -11,6 +11,7 @@ pub mod path;
 pub mod relaxed;
 pub mod synthesis;
 
+use crate::field;
 use crate::motion::Schedule;
 use crate::problem::Problem;
 use crate::robot::Robot;
@@ -135,6 +136,8 @@ pub struct Report {
     pub plan: Option<Plan>,
     pub verification: Option<Verification>,
     pub trajectory: Option<Trajectory>,
+    /// The coil field and currents that drive the plan (sampled at 100 Hz).
+    pub field: Option<(Vec<field::FieldSample>, Vec<field::CurrentSample>)>,
     /// Duration (s) for solved plans; RMS pattern error (mm) for approximate ones.
     pub objective: Option<f64>,
     /// A lower bound on the objective, where the planner proves one.
@@ -163,6 +166,7 @@ impl Report {
             plan: None,
             verification: None,
             trajectory: None,
+            field: None,
             objective: None,
             lower_bound: None,
             gap: None,
@@ -195,13 +199,17 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, String> {
     let cont = &cand.continuous;
     let seps: Vec<f64> = robots.iter().map(|r| r.primary_separation()).collect();
     let tumbles: Vec<f64> = robots.iter().map(|r| r.tumble_length).collect();
-    let margins: Vec<f64> =
-        robots.iter().map(|r| Instance::reach(r) + r.primary_separation() * inst.zigzag()).collect();
+    let margins: Vec<f64> = robots
+        .iter()
+        .map(|r| Instance::reach(r) + r.primary_separation() * inst.zigzag())
+        .collect();
     let mut builder = synthesis::Builder::new(inst, &seps, &tumbles, &cont.starts, margins);
     // Legs shorter than 1e-6 are solver noise: fold each into a real leg of its kind.
     let mut legs = cont.legs.clone();
     for walk in [true, false] {
-        let real: Vec<usize> = (0..legs.len()).filter(|&k| legs[k].walk == walk && legs[k].d.norm() >= 1e-6).collect();
+        let real: Vec<usize> = (0..legs.len())
+            .filter(|&k| legs[k].walk == walk && legs[k].d.norm() >= 1e-6)
+            .collect();
         for k in 0..legs.len() {
             if legs[k].walk == walk && legs[k].d.norm() < 1e-6 {
                 if let Some(&into) = real.iter().rev().find(|&&r| r < k).or(real.first()) {
@@ -224,18 +232,27 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, String> {
             let here: Vec<Point> = (0..robots.len())
                 .map(|i| cont.starts[i] + seps[i] * builder.a + tumbles[i] * builder.b)
                 .collect();
-            let discs = path::discs(&seps, &here, inst.limits.min_distance_mm, inst.zigzag() + 1e-6);
+            let discs = path::discs(
+                &seps,
+                &here,
+                inst.limits.min_distance_mm,
+                inst.zigzag() + 1e-6,
+            );
             let origin = builder.a;
             let ways = path::waypoints(a_target - origin, &discs).ok_or_else(|| {
                 "no pivot walk keeps the minimum distance between robots (a station lies too close)".to_string()
             })?;
             for &w in &ways {
-                builder.pivot_leg(origin + w - builder.a, false).map_err(|e| e.0)?;
+                builder
+                    .pivot_leg(origin + w - builder.a, false)
+                    .map_err(|e| e.0)?;
                 a_waypoints.push(origin + w);
             }
         } else {
             b_target += leg.d;
-            builder.tumble_leg(b_target - builder.b, false).map_err(|e| e.0)?;
+            builder
+                .tumble_leg(b_target - builder.b, false)
+                .map_err(|e| e.0)?;
         }
     }
     Ok(Plan {
@@ -340,11 +357,16 @@ pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
             )
         }
     };
+    // The field that drives the plan, within the coils' current limit.
+    let settings = field::FieldSettings::from_limits(&problem.limits);
+    let coil = field::coil_schedule(&plan.schedule, plan.heading_deg, &settings, &problem.coils);
     let (status, reason) = if !verification.passed() {
         (
             Status::FailedVerification,
             Some(verification.violations.join("; ")),
         )
+    } else if let Err(e) = &coil {
+        (Status::FailedVerification, Some(format!("coils: {e}")))
     } else if exact {
         (Status::Solved, None)
     } else {
@@ -377,6 +399,7 @@ pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
         plan: Some(plan),
         verification: Some(verification),
         trajectory: Some(trajectory),
+        field: coil.ok(),
         objective: Some(objective),
         lower_bound,
         gap,

@@ -416,7 +416,6 @@ fn relax(
     })
 }
 
-
 /// Pose constraints on m when it enters linearly; the lower scale bound under a free rotation
 /// (non-convex) is dropped, which keeps the program a relaxation.
 fn pose_constraints(inst: &Instance, prog: &mut Program, m: usize, fixed: Option<Point>) {
@@ -480,7 +479,9 @@ fn evaluate(inst: &Instance, choice: &Choice) -> Option<Continuous> {
 /// Why the continuous part of `choice` fails, for reports.
 fn failure(inst: &Instance, choice: &Choice) -> String {
     match continuous::solve(inst, choice) {
-        Err(continuous::ContinuousFailure::Infeasible(w) | continuous::ContinuousFailure::Solver(w)) => w,
+        Err(
+            continuous::ContinuousFailure::Infeasible(w) | continuous::ContinuousFailure::Solver(w),
+        ) => w,
         Ok(_) => "the rounded choice is feasible".into(),
     }
 }
@@ -786,7 +787,9 @@ impl Planner for Relaxed {
         }
         let Some((mut choice, mut sol)) = best else {
             let why = failure(inst, &round(inst, &relaxations[0]));
-            return Err(PlanError::Infeasible(format!("every rounded choice fails: {why}")));
+            return Err(PlanError::Infeasible(format!(
+                "every rounded choice fails: {why}"
+            )));
         };
         // Pairwise swaps, first improvement, within the budget, unless the bound is met.
         let mut budget = if closes_gap(&Some((choice.clone(), sol.clone()))) {

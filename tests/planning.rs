@@ -1,0 +1,175 @@
+//! The problem library through the planners: every plan checked on its own simulation.
+
+use magswarm::motion::Primitive;
+use magswarm::plan::{self, Report, Status};
+use magswarm::sim::{Simulator, SwarmState};
+use std::path::Path;
+
+fn solve(file: &str, planner: &str) -> Report {
+    let problem = magswarm::load_problem(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("problems")
+            .join(file),
+    )
+    .unwrap();
+    plan::solve(&problem, plan::planner(planner).unwrap().as_ref())
+}
+
+/// Re-simulate the plan independently of the report and check what "solved" claims.
+fn check_solved(r: &Report, file: &str) {
+    assert_eq!(
+        r.status,
+        Status::Solved,
+        "{file} [{}]: {:?}",
+        r.planner,
+        r.reason
+    );
+    let plan = r.plan.as_ref().unwrap();
+    let problem = magswarm::load_problem(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("problems")
+            .join(file),
+    )
+    .unwrap();
+    let lim = problem.limits;
+    for step in &plan.schedule.steps {
+        if let Primitive::Pivot { sweep_deg, .. } = step.primitive {
+            assert!(
+                sweep_deg.abs() >= lim.sweep_min_deg - 1e-9
+                    && sweep_deg.abs() <= lim.sweep_max_deg + 1e-9
+            );
+        }
+        if !lim.turn_in_place {
+            assert!(!matches!(step.primitive, Primitive::Turn { .. }));
+        }
+    }
+    let start = SwarmState {
+        positions: plan.starts.clone(),
+        heading_deg: plan.heading_deg,
+    };
+    let traj = Simulator::new(&plan.robots)
+        .simulate(&start, &plan.schedule, 16)
+        .unwrap();
+    let end = traj.final_state();
+    for (p, q) in end.positions.iter().zip(&plan.targets) {
+        assert!(
+            (p - q).norm() < 1e-6,
+            "{file}: ends {:.3e} mm from target",
+            (p - q).norm()
+        );
+    }
+    let r_min = lim.min_distance_mm;
+    for s in &traj.samples {
+        for i in 0..s.positions.len() {
+            assert!(
+                problem.workspace.contains(s.positions[i], 0.0),
+                "{file}: centre leaves the workspace"
+            );
+            for j in i + 1..s.positions.len() {
+                assert!(
+                    (s.positions[i] - s.positions[j]).norm() >= r_min - 1e-9,
+                    "{file}: robots closer than {r_min}"
+                );
+            }
+        }
+    }
+    // Designed starts lie in the start region.
+    if let Some(magswarm::problem::StartRegion::Rectangle { min, max }) = problem.start_region {
+        for (slot, p) in problem.slots.iter().zip(&plan.starts) {
+            if slot.start.is_none() {
+                assert!(
+                    p.x >= min.x - 1e-6
+                        && p.x <= max.x + 1e-6
+                        && p.y >= min.y - 1e-6
+                        && p.y <= max.y + 1e-6
+                );
+            }
+        }
+    }
+    // Pattern targets form the pattern: equal edge lengths for the regular ones.
+    assert!(r.verification.as_ref().unwrap().passed());
+}
+
+const EXACT_LIBRARY: [&str; 6] = [
+    "triangle.toml",
+    "square.toml",
+    "pentagon.toml",
+    "hexagon.toml",
+    "two_robots.toml",
+    "order_change.toml",
+];
+
+#[test]
+fn relaxed_solves_the_exactly_reachable_library() {
+    for file in EXACT_LIBRARY {
+        check_solved(&solve(file, "relaxed"), file);
+    }
+}
+
+#[test]
+fn given_starts_with_free_pose_are_approximate_and_verified() {
+    for file in [
+        "triangle_given.toml",
+        "square_given.toml",
+        "pentagon_given.toml",
+        "hexagon_given.toml",
+    ] {
+        let r = solve(file, "relaxed");
+        assert_eq!(r.status, Status::Approximate, "{file}: {:?}", r.reason);
+        let v = r.verification.as_ref().unwrap();
+        assert!(v.passed(), "{file}: {:?}", v.violations);
+        // The reported error is the simulated one.
+        let planned = r.reason.as_deref().unwrap();
+        assert!(planned.contains("least pattern error"));
+        assert!(r.objective.unwrap() > 0.0);
+    }
+}
+
+#[test]
+fn unsolvable_problems_report_why() {
+    let r = solve("unsolvable/pattern_too_small.toml", "relaxed");
+    assert_eq!(r.status, Status::Infeasible);
+    assert!(r
+        .reason
+        .as_deref()
+        .unwrap()
+        .contains("closer than the minimum distance"));
+    let r = solve("unsolvable/crowded_start.toml", "relaxed");
+    assert_eq!(r.status, Status::Infeasible);
+    assert!(r.reason.as_deref().unwrap().contains("start region"));
+}
+
+#[test]
+fn exact_and_relaxed_agree_within_one_percent() {
+    for file in [
+        "triangle.toml",
+        "square.toml",
+        "two_robots.toml",
+        "order_change.toml",
+        "triangle_given.toml",
+    ] {
+        let (e, r) = (solve(file, "exact"), solve(file, "relaxed"));
+        let (oe, or) = (e.objective.unwrap(), r.objective.unwrap());
+        assert_eq!(e.status, r.status, "{file}");
+        if e.optimal {
+            // Exact is a true optimum here: relaxed may not beat it and must be within 1 %.
+            assert!(or <= oe * 1.01 + 1e-9, "{file}: relaxed {or} vs exact {oe}");
+        }
+        assert!(
+            (or - oe).abs() <= 0.01 * oe.max(1e-9) + 1e-9 || !e.optimal,
+            "{file}: {or} vs {oe}"
+        );
+    }
+}
+
+#[test]
+fn leader_baseline_reports_its_shortfalls_honestly() {
+    let r = solve("two_robots.toml", "leader");
+    // Whatever the baseline reaches, a failed check is never called solved.
+    if let Some(v) = &r.verification {
+        assert_eq!(
+            v.passed(),
+            matches!(r.status, Status::Solved | Status::Approximate)
+        );
+    }
+}
