@@ -45,6 +45,8 @@ pub struct Requirements<'a> {
     /// Largest final error allowed (mm): `EXACT_TOLERANCE_MM` for exact plans, the planned error
     /// plus that tolerance for approximate ones.
     pub error_tolerance_mm: f64,
+    /// The region designed starts must lie in, and which robots' starts were designed.
+    pub start_region: Option<(crate::problem::StartRegion, Vec<bool>)>,
 }
 
 fn polygon_distance(a: &Polygon, b: &Polygon) -> f64 {
@@ -97,6 +99,34 @@ pub fn verify(
                 );
             }
             _ => {}
+        }
+    }
+    if let Some((region, designed)) = &req.start_region {
+        use crate::problem::StartRegion;
+        for (i, p) in start
+            .positions
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| designed[*i])
+        {
+            let inside = match *region {
+                StartRegion::Rectangle { min, max } => {
+                    p.x >= min.x - 1e-6
+                        && p.x <= max.x + 1e-6
+                        && p.y >= min.y - 1e-6
+                        && p.y <= max.y + 1e-6
+                }
+                StartRegion::Segment { from, to } => point_segment_distance(*p, from, to) <= 1e-6,
+            };
+            if !inside {
+                note(
+                    "start",
+                    format!(
+                        "robot '{}' starts at ({:.3}, {:.3}), outside the start region",
+                        robots[i].name, p.x, p.y
+                    ),
+                );
+            }
         }
     }
     let end = traj.final_state();

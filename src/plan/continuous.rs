@@ -11,6 +11,7 @@
 //! rotation) are linearised at the previous solution and re-solved, a few rounds.
 
 use super::instance::Instance;
+use super::regions::Box2;
 use crate::problem::StartRegion;
 use crate::robot::Robot;
 use crate::sim::{heading_vector, Point};
@@ -21,6 +22,9 @@ use crate::solver::{Linear, Program, SolveStatus};
 pub struct Choice {
     pub robots: Vec<Robot>,
     pub vertex_of: Vec<usize>,
+    /// A free region per leg holding both of its end stations (obstacle problems); `None`
+    /// when the workspace is clear.
+    pub leg_boxes: Option<Vec<Box2>>,
 }
 
 /// One leg of the motion: a pivot walk adding `d` to A, or tumbles adding `d` to B.
@@ -90,8 +94,9 @@ pub enum ContinuousFailure {
     Solver(String),
 }
 
-/// Squared planned error below which a plan counts as exact (mm^2).
-pub const EXACT_ERROR_SQ: f64 = 1e-12;
+/// Squared planned error below which a plan counts as exact (mm^2): the interior-point
+/// solver's own accuracy; the polish step then removes the residual.
+pub const EXACT_ERROR_SQ: f64 = 1e-9;
 
 struct Vars {
     /// Per leg: index of its 2-vector and of its norm bound.
@@ -191,6 +196,7 @@ impl Model<'_> {
                 let p = v.p + 2 * i + axis;
                 // Station k: p + sum of the first k legs, scaled for this robot.
                 let mut station = lin(&[(p, 1.0)]);
+                let mut stations = vec![station.clone()];
                 for (k, &(d, _)) in v.legs.iter().enumerate() {
                     station.push((d + axis, Self::leg_scale(robot, LEG_KINDS[k])));
                     let (l, h) = if axis == 0 {
@@ -199,6 +205,20 @@ impl Model<'_> {
                         (lo.y, hi.y)
                     };
                     prog.bound_expr(station.clone(), l, h);
+                    stations.push(station.clone());
+                }
+                // Each leg's end stations inside its free region.
+                if let Some(boxes) = &self.choice.leg_boxes {
+                    for (k, b) in boxes.iter().enumerate() {
+                        let (l, h) = match b.shrunk(mar) {
+                            Some(s) if axis == 0 => (s.min.x, s.max.x),
+                            Some(s) => (s.min.y, s.max.y),
+                            // Too narrow for this robot: an empty interval, so infeasible.
+                            None => (1.0, 0.0),
+                        };
+                        prog.bound_expr(stations[k].clone(), l, h);
+                        prog.bound_expr(stations[k + 1].clone(), l, h);
+                    }
                 }
                 // The last station is the pattern plus error.
                 let mut fin = station;

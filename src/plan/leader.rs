@@ -138,7 +138,11 @@ impl Planner for Leader {
             convex: true,
         };
         Ok(Candidate {
-            choice: Choice { robots, vertex_of },
+            choice: Choice {
+                robots,
+                vertex_of,
+                leg_boxes: None,
+            },
             continuous,
             lower_bound: None,
             optimal: false,

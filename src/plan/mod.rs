@@ -7,7 +7,9 @@ pub mod continuous;
 pub mod exact;
 pub mod instance;
 pub mod leader;
+pub mod maneuver;
 pub mod path;
+pub mod regions;
 pub mod relaxed;
 pub mod synthesis;
 
@@ -52,7 +54,7 @@ pub trait Planner: Sync {
 }
 
 /// The planners by name.
-pub const PLANNERS: [&str; 3] = ["leader", "relaxed", "exact"];
+pub const PLANNERS: [&str; 4] = ["leader", "relaxed", "exact", "maneuver"];
 
 /// A planner by name.
 pub fn planner(name: &str) -> Option<Box<dyn Planner>> {
@@ -60,6 +62,7 @@ pub fn planner(name: &str) -> Option<Box<dyn Planner>> {
         "leader" => Some(Box::new(leader::Leader)),
         "relaxed" => Some(Box::new(relaxed::Relaxed::default())),
         "exact" => Some(Box::new(exact::Exact::default())),
+        "maneuver" => Some(Box::new(maneuver::Maneuver::default())),
         _ => None,
     }
 }
@@ -222,10 +225,11 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, String> {
     }
     let (mut a_target, mut b_target) = (Point::zeros(), Point::zeros());
     let mut a_waypoints = Vec::new();
-    for leg in &legs {
+    for (k, leg) in legs.iter().enumerate() {
         if leg.d.norm() == 0.0 {
             continue;
         }
+        builder.region = cand.choice.leg_boxes.as_ref().map(|b| b[k]);
         if leg.walk {
             a_target += leg.d;
             // Waypoints from here, relative to the robots' current places.
@@ -250,9 +254,22 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, String> {
             }
         } else {
             b_target += leg.d;
-            builder
-                .tumble_leg(b_target - builder.b, false)
-                .map_err(|e| e.0)?;
+            let carry = legs[k + 1..].iter().any(|l| !l.walk && l.d.norm() > 0.0);
+            // Robots of unequal tumble lengths move relative to each other while tumbling: go
+            // around their discs in B space as walks do in A space.
+            let here: Vec<Point> = (0..robots.len())
+                .map(|i| cont.starts[i] + seps[i] * builder.a + tumbles[i] * builder.b)
+                .collect();
+            let discs = path::discs(&tumbles, &here, inst.limits.min_distance_mm, 0.05);
+            let origin = builder.b;
+            let ways = path::waypoints(b_target - origin, &discs)
+                .unwrap_or_else(|| vec![b_target - origin]);
+            for (j, &w) in ways.iter().enumerate() {
+                let last = j + 1 == ways.len();
+                builder
+                    .tumble_leg(origin + w - builder.b, false, carry || !last)
+                    .map_err(|e| e.0)?;
+            }
         }
     }
     Ok(Plan {
@@ -333,6 +350,9 @@ pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
         workspace: problem.workspace,
         obstacles: &problem.obstacles,
         limits: problem.limits,
+        start_region: problem
+            .start_region
+            .map(|r| (r, problem.slots.iter().map(|s| s.start.is_none()).collect())),
         error_tolerance_mm: if exact {
             EXACT_TOLERANCE_MM
         } else {

@@ -42,6 +42,8 @@ pub struct Builder<'a> {
     pub a: Point,
     pub b: Point,
     dt: f64,
+    /// The free region the current leg must stay in, if any.
+    pub region: Option<super::regions::Box2>,
 }
 
 /// Why a displacement could not be turned into steps.
@@ -69,6 +71,7 @@ impl<'a> Builder<'a> {
             a: Point::zeros(),
             b: Point::zeros(),
             dt: 1.0 / inst.limits.step_rate_hz,
+            region: None,
         }
     }
 
@@ -159,39 +162,105 @@ impl<'a> Builder<'a> {
         Ok(())
     }
 
+    /// Whether a straight run from unit displacements `from` to `to` (each (A, B)) keeps every
+    /// robot inside at its end and every pair of robots apart all along.
+    fn run_ok(&self, from: (Point, Point), to: (Point, Point)) -> bool {
+        if !self.inside(to.0, to.1) {
+            return false;
+        }
+        let r = self.inst.limits.min_distance_mm;
+        if r <= 0.0 {
+            return true;
+        }
+        let at = |i: usize, (a, b): (Point, Point)| {
+            self.starts[i] + self.seps[i] * a + self.tumbles[i] * b
+        };
+        let n = self.starts.len();
+        (0..n).all(|i| {
+            (i + 1..n).all(|j| {
+                let (d0, d1) = (at(i, from) - at(j, from), at(i, to) - at(j, to));
+                crate::geometry::point_segment_distance(Point::zeros(), d0, d1) >= r + 1e-6
+            })
+        })
+    }
+
     /// Whether every robot at unit displacements (a, b) is inside the workspace.
     fn inside(&self, a: Point, b: Point) -> bool {
         self.starts.iter().enumerate().all(|(i, p)| {
             let q = p + self.seps[i] * a + self.tumbles[i] * b;
-            self.inst.workspace.contains(q, self.margins[i] - 1e-6)
+            let in_region = self.region.is_none_or(|r| {
+                r.shrunk(self.margins[i] - 1e-6)
+                    .is_some_and(|s| s.contains(q, 0.0))
+            });
+            self.inst.workspace.contains(q, self.margins[i] - 1e-6) && in_region
         })
     }
 
-    /// Directions u1, u2 with L1 u1 + L2 u2 = d; of the two mirror solutions the one whose
-    /// apex keeps the robots inside (`apex_ok`), else the first.
-    fn split(d: Point, l1: f64, l2: f64, apex_ok: impl Fn(Point) -> bool) -> (Point, Point) {
+    /// The two mirror pairs of directions (u1, u2) with L1 u1 + L2 u2 = d.
+    fn split_options(d: Point, l1: f64, l2: f64) -> [(Point, Point); 2] {
         let len = d.norm();
         let base = angle_of(d);
         let cos = ((len * len + l1 * l1 - l2 * l2) / (2.0 * len * l1)).clamp(-1.0, 1.0);
         let gamma = cos.acos().to_degrees();
-        let mut best = None;
-        for g in [gamma, -gamma] {
+        [gamma, -gamma].map(|g| {
             let u1 = heading_vector(base + g);
             let rest = d - l1 * u1;
-            let u2 = if rest.norm() > EPS {
-                rest / rest.norm()
-            } else {
-                u1
-            };
-            if best.is_none() || apex_ok(l1 * u1) {
-                let ok = apex_ok(l1 * u1);
-                best = Some((u1, u2));
-                if ok {
-                    break;
+            (
+                u1,
+                if rest.norm() > EPS {
+                    rest / rest.norm()
+                } else {
+                    u1
+                },
+            )
+        })
+    }
+
+    /// Runs of `m1` moves along u1 and `m2` along u2 (each of length `unit`), alternating in
+    /// chunks so the path strays little from the chord: the fewest chunks (fewest turns) whose
+    /// corners all pass `ok`, trying both mirror solutions; `None` when none does.
+    fn plan_split(
+        d: Point,
+        m1: usize,
+        m2: usize,
+        unit: f64,
+        ok: impl Fn(Point, Point) -> bool,
+    ) -> Option<Vec<(Point, usize)>> {
+        let options = Self::split_options(d, m1 as f64 * unit, m2 as f64 * unit);
+        for chunk in (1..=m1.max(1)).rev() {
+            for (u1, u2) in options {
+                let mut runs = Vec::new();
+                let (mut left1, mut left2) = (m1, m2);
+                while left1 + left2 > 0 {
+                    let c1 = chunk.min(left1);
+                    if c1 > 0 {
+                        runs.push((u1, c1));
+                        left1 -= c1;
+                    }
+                    let c2 = chunk.min(left2);
+                    if c2 > 0 {
+                        runs.push((u2, c2));
+                        left2 -= c2;
+                    }
+                }
+                let mut at = Point::zeros();
+                let corners_ok = runs.iter().all(|&(u, c)| {
+                    let from = at;
+                    at += u * (c as f64 * unit);
+                    ok(from, at)
+                });
+                if corners_ok {
+                    return Some(runs);
                 }
             }
         }
-        best.expect("two candidates")
+        None
+    }
+
+    /// Both mirror solutions failed: the first, as two runs (verification will judge).
+    fn plain_split(d: Point, m1: usize, m2: usize, unit: f64) -> Vec<(Point, usize)> {
+        let (u1, u2) = Self::split_options(d, m1 as f64 * unit, m2 as f64 * unit)[0];
+        vec![(u1, m1), (u2, m2)]
     }
 
     /// Pivot walk(s) adding `d` to A exactly; a `skippable` leg shorter than 1e-6 is left to a
@@ -225,16 +294,26 @@ impl<'a> Builder<'a> {
         }
         let (m1, m2) = (total.div_ceil(2), total / 2);
         let theta = 2.0 * c.min(1.0).asin().to_degrees();
-        let (l1, l2) = (m1 as f64 * c, m2 as f64 * c);
         let (a0, b0) = (self.a, self.b);
-        let (u1, u2) = Self::split(d, l1, l2, |apex| self.inside(a0 + apex, b0));
-        self.walk(u1, theta, m1)?;
-        self.walk(u2, theta, m2)
+        let runs = Self::plan_split(d, m1, m2, c, |from, to| {
+            self.run_ok((a0 + from, b0), (a0 + to, b0))
+        })
+        .unwrap_or_else(|| Self::plain_split(d, m1, m2, c));
+        for (u, k) in runs {
+            self.walk(u, theta, k)?;
+        }
+        Ok(())
     }
 
     /// Tumbles adding `d` to B exactly. A `skippable` leg shorter than 1e-6 (solver noise) is
-    /// left to a later leg.
-    pub fn tumble_leg(&mut self, d: Point, skippable: bool) -> Result<(), SynthesisError> {
+    /// left to a later leg. Where splitting over two headings would leave the leg's region and a
+    /// later tumble leg can `carry` the rest, whole tumbles go straight along `d` instead.
+    pub fn tumble_leg(
+        &mut self,
+        d: Point,
+        skippable: bool,
+        carry: bool,
+    ) -> Result<(), SynthesisError> {
         let len = d.norm();
         if len < 1e-13 || (skippable && len < 1e-6) {
             return Ok(());
@@ -246,9 +325,27 @@ impl<'a> Builder<'a> {
         let total = (len.ceil() as usize).max(2);
         let (m1, m2) = (total.div_ceil(2), total / 2);
         let (a0, b0) = (self.a, self.b);
-        let (u1, u2) = Self::split(d, m1 as f64, m2 as f64, |apex| self.inside(a0, b0 + apex));
-        self.tumble_group(u1, m1)?;
-        self.tumble_group(u2, m2)
+        let runs = match Self::plan_split(d, m1, m2, 1.0, |from, to| {
+            self.run_ok((a0, b0 + from), (a0, b0 + to))
+        }) {
+            Some(runs) => runs,
+            // Overshoot when the region allows: through a channel that takes the robots deeper
+            // into the region beyond, away from the obstacles' edges.
+            None if carry && len >= 0.5 => {
+                let over = len.ceil();
+                let k = if self.inside(a0, b0 + d / len * over) {
+                    over
+                } else {
+                    len.floor().max(1.0)
+                };
+                vec![(d / len, k as usize)]
+            }
+            None => Self::plain_split(d, m1, m2, 1.0),
+        };
+        for (u, k) in runs {
+            self.tumble_group(u, k)?;
+        }
+        Ok(())
     }
 }
 
