@@ -141,24 +141,29 @@ fn unsolvable_problems_report_why() {
 
 #[test]
 fn exact_and_relaxed_agree_within_one_percent() {
-    for file in [
+    // Every library problem with n <= 6 but hexagon_given (720 assignments: too slow for a
+    // debug test; its measured gap is in the closing note).
+    let files = [
         "triangle.toml",
         "square.toml",
+        "pentagon.toml",
+        "hexagon.toml",
         "two_robots.toml",
         "order_change.toml",
         "triangle_given.toml",
-    ] {
+        "square_given.toml",
+        "pentagon_given.toml",
+    ];
+    for file in files {
         let (e, r) = (solve(file, "exact"), solve(file, "relaxed"));
         let (oe, or) = (e.objective.unwrap(), r.objective.unwrap());
         assert_eq!(e.status, r.status, "{file}");
+        // Where exact is a proven optimum, relaxed cannot beat it; everywhere here the two
+        // agree within 1 %.
         if e.optimal {
-            // Exact is a true optimum here: relaxed may not beat it and must be within 1 %.
-            assert!(or <= oe * 1.01 + 1e-9, "{file}: relaxed {or} vs exact {oe}");
+            assert!(or >= oe * (1.0 - 1e-9) - 1e-9, "{file}: relaxed {or} below the optimum {oe}");
         }
-        assert!(
-            (or - oe).abs() <= 0.01 * oe.max(1e-9) + 1e-9 || !e.optimal,
-            "{file}: {or} vs {oe}"
-        );
+        assert!((or - oe).abs() <= 0.01 * oe + 1e-9, "{file}: relaxed {or} vs exact {oe}");
     }
 }
 
