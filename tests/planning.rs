@@ -161,9 +161,15 @@ fn exact_and_relaxed_agree_within_one_percent() {
         // Where exact is a proven optimum, relaxed cannot beat it; everywhere here the two
         // agree within 1 %.
         if e.optimal {
-            assert!(or >= oe * (1.0 - 1e-9) - 1e-9, "{file}: relaxed {or} below the optimum {oe}");
+            assert!(
+                or >= oe * (1.0 - 1e-9) - 1e-9,
+                "{file}: relaxed {or} below the optimum {oe}"
+            );
         }
-        assert!((or - oe).abs() <= 0.01 * oe + 1e-9, "{file}: relaxed {or} vs exact {oe}");
+        assert!(
+            (or - oe).abs() <= 0.01 * oe + 1e-9,
+            "{file}: relaxed {or} vs exact {oe}"
+        );
     }
 }
 
