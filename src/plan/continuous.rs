@@ -207,6 +207,19 @@ impl Model<'_> {
                     prog.bound_expr(station.clone(), l, h);
                     stations.push(station.clone());
                 }
+                // Room for a split tumble leg's zigzag, when asked for.
+                if inst.tumble_room > 0.0 {
+                    let (lo2, hi2) = self.box_margin(mar + inst.tumble_room * robot.tumble_length);
+                    let (l, h) = if axis == 0 {
+                        (lo2.x, hi2.x)
+                    } else {
+                        (lo2.y, hi2.y)
+                    };
+                    for k in (0..LEG_KINDS.len()).filter(|&k| !LEG_KINDS[k]) {
+                        prog.bound_expr(stations[k].clone(), l, h);
+                        prog.bound_expr(stations[k + 1].clone(), l, h);
+                    }
+                }
                 // Each leg's end stations inside its free region.
                 if let Some(boxes) = &self.choice.leg_boxes {
                     for (k, b) in boxes.iter().enumerate() {

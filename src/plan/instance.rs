@@ -30,6 +30,10 @@ pub struct Instance {
     pub limits: Limits,
     pub heading_deg: f64,
     pub obstacles: Vec<Obstacle>,
+    /// Extra room kept from the walls at both ends of every tumble leg, in tumble lengths: a
+    /// split tumble leg strays up to about half a tumble from its chord. Zero at first; the
+    /// repair after a failed verification raises it.
+    pub tumble_room: f64,
 }
 
 fn clip(range: Interval, half: f64) -> Interval {
@@ -96,6 +100,7 @@ impl Instance {
             limits: problem.limits,
             heading_deg: problem.heading_deg,
             obstacles: problem.obstacles.clone(),
+            tumble_room: 0.0,
         }
     }
 

@@ -207,15 +207,22 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, String> {
         .map(|r| Instance::reach(r) + r.primary_separation() * inst.zigzag())
         .collect();
     let mut builder = synthesis::Builder::new(inst, &seps, &tumbles, &cont.starts, margins);
-    // Legs shorter than 1e-6 are solver noise: fold each into a real leg of its kind.
+    // Legs far shorter than a step are solver noise or not worth their turns (a split tumble of
+    // almost nothing is a round trip of two whole tumbles): fold each into the longest leg of
+    // its kind. Walk legs under 0.02 and tumble legs under 0.05 unit robots are folded.
     let mut legs = cont.legs.clone();
     for walk in [true, false] {
-        let real: Vec<usize> = (0..legs.len())
-            .filter(|&k| legs[k].walk == walk && legs[k].d.norm() >= 1e-6)
+        let small = if walk { 0.02 } else { 0.05 };
+        let longest = (0..legs.len())
+            .filter(|&k| legs[k].walk == walk)
+            .max_by(|&a, &b| legs[a].d.norm().total_cmp(&legs[b].d.norm()));
+        let real: Vec<usize> = longest
+            .filter(|&k| legs[k].d.norm() >= small)
+            .into_iter()
             .collect();
         for k in 0..legs.len() {
-            if legs[k].walk == walk && legs[k].d.norm() < 1e-6 {
-                if let Some(&into) = real.iter().rev().find(|&&r| r < k).or(real.first()) {
+            if legs[k].walk == walk && legs[k].d.norm() < small && !real.contains(&k) {
+                if let Some(&into) = real.first() {
                     let d = legs[k].d;
                     legs[into].d += d;
                     legs[k].d = Point::zeros();
@@ -316,8 +323,33 @@ pub fn precheck(inst: &Instance) -> Option<String> {
 
 /// Plan `problem` with `planner`, then verify by simulation.
 pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
+    let first = solve_with_room(problem, planner, 0.0);
+    // Repair: a plan whose split tumbles strayed out of the workspace is planned again with
+    // room for them at every tumble leg.
+    let strayed = first.status == Status::FailedVerification
+        && first
+            .reason
+            .as_deref()
+            .is_some_and(|r| r.contains("workspace:") || r.contains("obstacle:"));
+    if !strayed {
+        return first;
+    }
+    let mut second = solve_with_room(problem, planner, 0.5);
+    second.solve_ms += first.solve_ms;
+    if matches!(second.status, Status::Solved | Status::Approximate) {
+        second.notes.push(
+            "re-planned with room for split tumbles after the first plan left the workspace".into(),
+        );
+        second
+    } else {
+        first
+    }
+}
+
+fn solve_with_room(problem: &Problem, planner: &dyn Planner, tumble_room: f64) -> Report {
     let clock = Instant::now();
-    let inst = Instance::new(problem);
+    let mut inst = Instance::new(problem);
+    inst.tumble_room = tumble_room;
     let name = planner.name();
     let ms = |c: &Instant| c.elapsed().as_secs_f64() * 1e3;
     if let Some(why) = precheck(&inst) {
