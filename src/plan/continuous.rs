@@ -69,6 +69,16 @@ impl Continuous {
         self.legs.iter().filter(|l| !l.walk).map(|l| l.d).sum()
     }
 
+    /// Final position minus target, per robot.
+    pub fn residuals(&self, robots: &[Robot]) -> Vec<Point> {
+        let finals = self.station(robots, self.legs.len());
+        finals
+            .iter()
+            .zip(&self.targets)
+            .map(|(f, q)| f - q)
+            .collect()
+    }
+
     /// Robot positions after the first `k` legs.
     pub fn station(&self, robots: &[Robot], k: usize) -> Vec<Point> {
         robots
@@ -556,12 +566,7 @@ fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous) {
     let robots = &choice.robots;
     let n = robots.len();
     for _ in 0..2 {
-        let finals = out.station(robots, out.legs.len());
-        let residual: Vec<Point> = finals
-            .iter()
-            .zip(&out.targets)
-            .map(|(f, q)| f - q)
-            .collect();
+        let residual = out.residuals(robots);
         for ((slot, start), r) in inst.slots.iter().zip(out.starts.iter_mut()).zip(&residual) {
             if slot.start.is_none() {
                 *start -= r;
@@ -570,12 +575,7 @@ fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous) {
         if inst.slots.iter().all(|s| s.start.is_none()) {
             return;
         }
-        let finals = out.station(robots, out.legs.len());
-        let residual: Vec<Point> = finals
-            .iter()
-            .zip(&out.targets)
-            .map(|(f, q)| f - q)
-            .collect();
+        let residual = out.residuals(robots);
         let walk = out.legs.iter().rposition(|l| l.walk && l.d.norm() > 1e-9);
         let tumble = out.legs.iter().rposition(|l| !l.walk && l.d.norm() > 1e-9);
         // Unknowns: dA (2), dB (2), dc (2, if free), dm (2, if free).

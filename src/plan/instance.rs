@@ -78,11 +78,8 @@ impl Instance {
                     matches!(problem.targets, Targets::Pattern(_)).then(|| within(centre));
                 (Region2::fixed(f), formation)
             }
-            None if matches!(problem.targets, Targets::Points(_))
-                && problem.final_place.is_none() =>
-            {
-                (centre, None)
-            }
+            // Explicit points are fixed where they are.
+            None if matches!(problem.targets, Targets::Points(_)) => (centre, None),
             None => (within(centre), None),
         };
         Instance {

@@ -89,10 +89,7 @@ impl Planner for Maneuver {
             Relaxed::default().plan(inst)?.choice
         };
         if inst.obstacles.is_empty() {
-            let sol = continuous::solve(inst, &base).map_err(|e| match e {
-                ContinuousFailure::Infeasible(w) => PlanError::Infeasible(w),
-                ContinuousFailure::Solver(w) => PlanError::Failed(w),
-            })?;
+            let sol = continuous::solve(inst, &base)?;
             return Ok(Candidate {
                 choice: base,
                 continuous: sol,

@@ -47,6 +47,15 @@ pub enum PlanError {
     Failed(String),
 }
 
+impl From<continuous::ContinuousFailure> for PlanError {
+    fn from(e: continuous::ContinuousFailure) -> Self {
+        match e {
+            continuous::ContinuousFailure::Infeasible(why) => PlanError::Infeasible(why),
+            continuous::ContinuousFailure::Solver(why) => PlanError::Failed(why),
+        }
+    }
+}
+
 /// A planner: makes the discrete choices and solves the continuous part.
 pub trait Planner: Sync {
     fn name(&self) -> &'static str;

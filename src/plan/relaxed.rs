@@ -585,7 +585,6 @@ fn dive(inst: &Instance, sec: &Sectors, budget: usize) -> Option<Fixings> {
                     &counts,
                     &best_weights_uniform(inst, is_kind),
                     is_kind,
-                    var,
                     &tried,
                 );
                 if let Some(v) = next {
@@ -631,7 +630,7 @@ fn dive(inst: &Instance, sec: &Sectors, budget: usize) -> Option<Fixings> {
         } else {
             &best.vertex_weights[var]
         };
-        let v = next_value(inst, &fix, &counts, weights, is_kind, var, &[])?;
+        let v = next_value(inst, &fix, &counts, weights, is_kind, &[])?;
         if is_kind {
             fix.kinds[var] = Some(v)
         } else {
@@ -662,10 +661,8 @@ fn next_value(
     counts: &[usize],
     weights: &[f64],
     is_kind: bool,
-    var: usize,
     tried: &[usize],
 ) -> Option<usize> {
-    let _ = var;
     let available = |v: usize| {
         if tried.contains(&v) {
             return false;
@@ -806,10 +803,7 @@ impl Planner for Relaxed {
         if open.is_empty() && !assign {
             // No discrete choice: the continuous solve is the whole plan.
             let choice = choices::choice(inst, &[], (0..n).collect());
-            let sol = continuous::solve(inst, &choice).map_err(|e| match e {
-                continuous::ContinuousFailure::Infeasible(w) => PlanError::Infeasible(w),
-                continuous::ContinuousFailure::Solver(w) => PlanError::Failed(w),
-            })?;
+            let sol = continuous::solve(inst, &choice)?;
             let lb = sol.convex.then_some(if sol.error_sq > 0.0 {
                 sol.error_sq
             } else {
