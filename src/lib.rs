@@ -6,6 +6,7 @@
 //! ([`export`]). Robot `i` is always at `p_i(0) + s_i A + t_i B` ([`sim::UnitState`]).
 
 pub mod closed_form;
+pub mod compare;
 pub mod controllability;
 pub mod export;
 pub mod field;

@@ -1,7 +1,7 @@
 //! The `magswarm` command: a thin layer over the library.
 
 use clap::{Parser, Subcommand};
-use magswarm::{controllability, export, input, plan, report, sim::Simulator};
+use magswarm::{compare, controllability, export, input, plan, report, sim::Simulator};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -55,6 +55,63 @@ enum Command {
         /// Output format of the summary on standard output.
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
+    },
+    /// Compare planners: run each on every problem (files, folders, generated instances), one
+    /// row per run in DIR/runs.csv, aggregates per planner in DIR/compare.csv and
+    /// DIR/compare.md, box plots DIR/time.svg and DIR/steps.svg (see results/README.md).
+    /// Exits 0 once they are written, whatever the runs' statuses.
+    Compare {
+        /// Problem files or folders (searched recursively; schedule files are skipped).
+        paths: Vec<PathBuf>,
+        /// Planners, comma-separated (default: all).
+        #[arg(long, value_delimiter = ',')]
+        planners: Vec<String>,
+        /// Runs of every planner on every problem.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+        runs: u32,
+        /// Per-run time limit (s); a run that passes it is recorded as `timeout`.
+        #[arg(long)]
+        time_limit: Option<f64>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Runs in parallel (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Generated instance kinds, comma-separated: designed, given, reverse.
+        #[arg(long, value_delimiter = ',')]
+        kind: Vec<String>,
+        /// Robots of the generated instances, comma-separated (2..=100; reverse: always 2).
+        #[arg(long, value_delimiter = ',')]
+        n: Vec<usize>,
+        /// First seed of the generated instances.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Generated instances per kind and size (seeds SEED..SEED+COUNT; default 1 with --kind).
+        #[arg(long)]
+        count: Option<u64>,
+        /// Size caps, comma-separated PLANNER=N: the planner is not run on larger problems.
+        #[arg(long, value_delimiter = ',')]
+        max_robots: Vec<String>,
+    },
+    /// Write seeded random problem files DIR/KIND-nN-sSEED.toml: pattern instances (designed,
+    /// given) and reverse maneuvers; the same arguments always write the same files.
+    Generate {
+        /// Kinds, comma-separated: designed, given, reverse.
+        #[arg(long, value_delimiter = ',', required = true)]
+        kind: Vec<String>,
+        /// Robots, comma-separated (2..=100; reverse: always 2).
+        #[arg(long, value_delimiter = ',', default_value = "6")]
+        n: Vec<usize>,
+        /// First seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Instances per kind and size (seeds SEED..SEED+COUNT).
+        #[arg(long, default_value_t = 1)]
+        count: u64,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Print the swarm's input matrix and its rank for a problem file's robots.
     Controllability {
@@ -113,6 +170,38 @@ fn main() -> ExitCode {
             jobs,
             format,
         } => solve(&paths, &planner, out.as_deref(), jobs, format),
+        Command::Compare {
+            paths,
+            planners,
+            runs,
+            time_limit,
+            out,
+            jobs,
+            kind,
+            n,
+            seed,
+            count,
+            max_robots,
+        } => compare(CompareArgs {
+            paths,
+            planners,
+            runs: runs as usize,
+            time_limit,
+            out,
+            jobs,
+            kinds: kind,
+            sizes: n,
+            seed,
+            count,
+            max_robots,
+        }),
+        Command::Generate {
+            kind,
+            n,
+            seed,
+            count,
+            out,
+        } => generate(&kind, &n, seed, count, &out),
         Command::Controllability { file } => controllability(&file),
     };
     match result {
@@ -312,6 +401,199 @@ fn solve_one(
         }
     }
     (export::SummaryRow::of(&report), text, ok)
+}
+
+fn parse_kinds(kinds: &[String]) -> Result<Vec<compare::InstanceKind>, Failure> {
+    kinds
+        .iter()
+        .map(|k| k.parse().map_err(Failure::Usage))
+        .collect()
+}
+
+fn check_sizes(sizes: &[usize]) -> Result<(), Failure> {
+    use magswarm::generate::{MAX_ROBOTS, MIN_ROBOTS};
+    match sizes
+        .iter()
+        .find(|n| !(MIN_ROBOTS..=MAX_ROBOTS).contains(*n))
+    {
+        Some(n) => Err(Failure::Usage(format!(
+            "--n {n}: generated instances have {MIN_ROBOTS} to {MAX_ROBOTS} robots"
+        ))),
+        None => Ok(()),
+    }
+}
+
+struct CompareArgs {
+    paths: Vec<PathBuf>,
+    planners: Vec<String>,
+    runs: usize,
+    time_limit: Option<f64>,
+    out: PathBuf,
+    jobs: Option<usize>,
+    kinds: Vec<String>,
+    sizes: Vec<usize>,
+    seed: u64,
+    count: Option<u64>,
+    max_robots: Vec<String>,
+}
+
+fn compare(args: CompareArgs) -> Result<(), Failure> {
+    let clock = std::time::Instant::now();
+    let kinds = parse_kinds(&args.kinds)?;
+    check_sizes(&args.sizes)?;
+    if kinds.is_empty() && (args.count.is_some() || !args.sizes.is_empty()) {
+        return Err(Failure::Usage("--n and --count need --kind".into()));
+    }
+    if args.sizes.is_empty() && kinds.iter().any(|k| *k != compare::InstanceKind::Reverse) {
+        return Err(Failure::Usage(
+            "--kind designed or given needs --n (robots per instance)".into(),
+        ));
+    }
+    let count = if kinds.is_empty() {
+        0
+    } else {
+        args.count.unwrap_or(1)
+    };
+    let time_limit = match args.time_limit {
+        Some(s) if s.is_finite() && s > 0.0 => Some(std::time::Duration::from_secs_f64(s)),
+        Some(s) => {
+            return Err(Failure::Usage(format!(
+                "--time-limit {s}: must be positive"
+            )))
+        }
+        None => None,
+    };
+    let mut settings = compare::Settings {
+        runs: args.runs,
+        time_limit,
+        jobs: args.jobs.unwrap_or(0),
+        ..Default::default()
+    };
+    if !args.planners.is_empty() {
+        settings.planners = args.planners.clone();
+    }
+    for cap in &args.max_robots {
+        let (name, n) =
+            compare::parse_cap(cap).map_err(|e| Failure::Usage(format!("--max-robots {e}")))?;
+        settings.max_robots.insert(name, n);
+    }
+    let mut files = Vec::new();
+    for p in &args.paths {
+        collect_toml(p, &mut files)?;
+    }
+    files.retain(|f| !is_schedule(f));
+    files.dedup();
+    let mut instances: Vec<compare::Instance> = files
+        .iter()
+        .map(|f| compare::Instance::from_file(f))
+        .collect();
+    for inst in &instances {
+        if let Err(why) = &inst.problem {
+            eprintln!("refused {why}");
+        }
+    }
+    instances.extend(compare::generated_instances(
+        &kinds,
+        &args.sizes,
+        args.seed,
+        count,
+    ));
+    if instances.is_empty() {
+        return Err(Failure::Usage(
+            "no problems: give files or folders, or --kind, --n and --count".into(),
+        ));
+    }
+    let planned: usize = instances
+        .iter()
+        .map(|i| {
+            settings
+                .planners
+                .iter()
+                .filter(|p| settings.applies(p, i))
+                .count()
+                * settings.runs
+        })
+        .sum();
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::new(planned as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let rows = compare::run(&instances, &settings, &|done, _| {
+        bar.set_position(done as u64)
+    })
+    .map_err(Failure::Usage)?;
+    bar.finish_and_clear();
+    let aggs = compare::aggregate(&rows, &settings.planners);
+    let skipped = settings
+        .planners
+        .iter()
+        .map(|p| {
+            (
+                p.clone(),
+                instances.iter().filter(|i| !settings.applies(p, i)).count(),
+            )
+        })
+        .filter(|(_, n)| *n > 0)
+        .collect();
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let meta = compare::Meta {
+        command: format!("magswarm {}", argv.join(" ")),
+        wall_s: clock.elapsed().as_secs_f64(),
+        jobs: rayon::ThreadPoolBuilder::new()
+            .num_threads(settings.jobs)
+            .build()
+            .map_or(1, |p| p.current_num_threads()),
+        time_limit,
+        process_peak_kib: compare::process_peak_kib(),
+        skipped,
+    };
+    compare::write_outputs(&args.out, &rows, &aggs, &settings.planners, &meta)?;
+    for a in aggs.iter().filter(|a| a.scope == "all") {
+        println!(
+            "{}: {}/{} verified ({:.1}%), {} timeouts, median {:.1} ms",
+            a.planner,
+            a.solved,
+            a.runs,
+            100.0 * a.success_rate,
+            a.timeout,
+            a.median_time_ms.unwrap_or(0.0)
+        );
+    }
+    eprintln!(
+        "wrote {} ({} runs, {:.1} s)",
+        args.out.join("compare.md").display(),
+        rows.len(),
+        meta.wall_s
+    );
+    Ok(())
+}
+
+fn generate(
+    kinds: &[String],
+    sizes: &[usize],
+    seed: u64,
+    count: u64,
+    out: &Path,
+) -> Result<(), Failure> {
+    let kinds = parse_kinds(kinds)?;
+    check_sizes(sizes)?;
+    let mut written = 0;
+    for inst in compare::generated_instances(&kinds, sizes, seed, count) {
+        let problem = inst.problem.map_err(Failure::Usage)?;
+        let path = out.join(format!("{}.toml", problem.name));
+        let text = magswarm::generate::to_toml(&problem);
+        export::write_atomically(&path, |w| {
+            w.write_all(text.as_bytes())
+                .map_err(|source| export::ExportError::Io {
+                    path: path.clone(),
+                    source,
+                })
+        })?;
+        written += 1;
+    }
+    eprintln!("wrote {written} problem files to {}", out.display());
+    Ok(())
 }
 
 fn simulate(schedule: &Path, out: Option<&Path>, samples_per_step: usize) -> Result<(), Failure> {

@@ -54,11 +54,16 @@ pub fn best_of(
 ) -> Result<(Choice, Continuous, bool), PlanError> {
     let mut errors = Vec::with_capacity(choices.len());
     let mut reason = None;
+    let mut solver_trouble: Option<String> = None;
     for c in choices {
         match continuous::min_error(inst, c) {
             Ok(e) => errors.push(Some(e)),
-            Err(ContinuousFailure::Infeasible(why)) | Err(ContinuousFailure::Solver(why)) => {
+            Err(ContinuousFailure::Infeasible(why)) => {
                 reason.get_or_insert(why);
+                errors.push(None);
+            }
+            Err(ContinuousFailure::Solver(why)) => {
+                solver_trouble.get_or_insert(why);
                 errors.push(None);
             }
         }
@@ -69,6 +74,12 @@ pub fn best_of(
         .map(|e| e.0)
         .fold(f64::INFINITY, f64::min);
     if !best_error.is_finite() {
+        // Infeasible only when every choice was certified so; solver trouble proves nothing.
+        if let Some(why) = solver_trouble {
+            return Err(PlanError::Failed(format!(
+                "the solver gave up on some choices ({why}) and found none feasible"
+            )));
+        }
         return Err(PlanError::Infeasible(
             reason.unwrap_or_else(|| "no discrete choice is feasible".into()),
         ));
@@ -82,14 +93,21 @@ pub fn best_of(
     let mut best: Option<(Choice, Continuous)> = None;
     let mut convex = true;
     let mut time_reason: Option<String> = None;
+    let mut time_trouble: Option<String> = None;
     for (c, e) in choices.iter().zip(&errors) {
         let Some((e, state)) = e else { continue };
         if *e > bound + tolerance {
             continue;
         }
         let timed = continuous::min_time(inst, c, bound, state.clone());
-        if let Err(ContinuousFailure::Infeasible(why) | ContinuousFailure::Solver(why)) = &timed {
-            time_reason.get_or_insert(why.clone());
+        match &timed {
+            Err(ContinuousFailure::Infeasible(why)) => {
+                time_reason.get_or_insert(why.clone());
+            }
+            Err(ContinuousFailure::Solver(why)) => {
+                time_trouble.get_or_insert(why.clone());
+            }
+            Ok(_) => {}
         }
         if let Ok(sol) = timed {
             convex &= sol.convex;
@@ -101,10 +119,13 @@ pub fn best_of(
             }
         }
     }
-    let (choice, sol) = best.ok_or_else(|| {
-        PlanError::Infeasible(
+    let (choice, sol) = best.ok_or_else(|| match time_trouble {
+        Some(why) => PlanError::Failed(format!(
+            "the solver gave up on the least-error choices ({why})"
+        )),
+        None => PlanError::Infeasible(
             time_reason.unwrap_or_else(|| "no discrete choice has a feasible plan".into()),
-        )
+        ),
     })?;
     Ok((choice, sol, convex))
 }

@@ -848,7 +848,13 @@ impl Planner for Relaxed {
                 }
             }
         };
-        for r in relaxations.iter().take(self.rounded) {
+        // Small swarms can afford to round every sector's solution.
+        let rounded = if n <= 6 {
+            relaxations.len()
+        } else {
+            self.rounded
+        };
+        for r in relaxations.iter().take(rounded) {
             consider(round(inst, r), &mut best);
         }
         let closes_gap = |b: &Option<(Choice, Continuous)>| {
@@ -864,7 +870,7 @@ impl Planner for Relaxed {
         }
         if best.is_none() {
             // Every rounding broke a non-convex constraint (robot distances): round the rest.
-            for r in relaxations.iter().skip(self.rounded) {
+            for r in relaxations.iter().skip(rounded) {
                 let choice = round(inst, r);
                 if let Some(sol) = evaluate(inst, &choice) {
                     best = Some((choice, sol));
@@ -874,7 +880,8 @@ impl Planner for Relaxed {
         }
         let Some((mut choice, mut sol)) = best else {
             let why = failure(inst, &round(inst, &relaxations[0]));
-            return Err(PlanError::Infeasible(format!(
+            // A heuristic's failure proves nothing: reported as failed, not infeasible.
+            return Err(PlanError::Failed(format!(
                 "every rounded choice fails: {why}"
             )));
         };
