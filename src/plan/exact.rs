@@ -46,12 +46,12 @@ pub fn all_choices(inst: &Instance, limit: usize) -> (Vec<Choice>, bool) {
     (out, whole)
 }
 
+/// The best choice and its solution, whether every solve was convex, and the runners-up.
+pub type Best = (Choice, Continuous, bool, Vec<(Choice, Continuous)>);
+
 /// The best of `choices` by (least error, then least time); the flag tells whether every
 /// continuous solve was convex (so the best is a true optimum).
-pub fn best_of(
-    inst: &Instance,
-    choices: &[Choice],
-) -> Result<(Choice, Continuous, bool), PlanError> {
+pub fn best_of(inst: &Instance, choices: &[Choice]) -> Result<Best, PlanError> {
     let mut errors = Vec::with_capacity(choices.len());
     let mut reason = None;
     let mut solver_trouble: Option<String> = None;
@@ -94,6 +94,7 @@ pub fn best_of(
     let mut convex = true;
     let mut time_reason: Option<String> = None;
     let mut time_trouble: Option<String> = None;
+    let mut ranked: Vec<(Choice, Continuous)> = Vec::new();
     for (c, e) in choices.iter().zip(&errors) {
         let Some((e, state)) = e else { continue };
         if *e > bound + tolerance {
@@ -115,8 +116,9 @@ pub fn best_of(
                 .as_ref()
                 .is_none_or(|(_, b)| sol.time_steps < b.time_steps)
             {
-                best = Some((c.clone(), sol));
+                best = Some((c.clone(), sol.clone()));
             }
+            ranked.push((c.clone(), sol));
         }
     }
     let (choice, sol) = best.ok_or_else(|| match time_trouble {
@@ -127,7 +129,11 @@ pub fn best_of(
             time_reason.unwrap_or_else(|| "no discrete choice has a feasible plan".into()),
         ),
     })?;
-    Ok((choice, sol, convex))
+    // Runners-up: the next three by time.
+    ranked.retain(|(c, _)| *c != choice);
+    ranked.sort_by(|a, b| a.1.time_steps.total_cmp(&b.1.time_steps));
+    ranked.truncate(3);
+    Ok((choice, sol, convex, ranked))
 }
 
 impl Planner for Exact {
@@ -142,7 +148,7 @@ impl Planner for Exact {
             ));
         }
         let (choices, whole) = all_choices(inst, self.max_choices);
-        let (choice, sol, convex) = best_of(inst, &choices)?;
+        let (choice, sol, convex, alternatives) = best_of(inst, &choices)?;
         let mut notes = Vec::new();
         if !whole {
             notes.push(format!(
@@ -168,6 +174,7 @@ impl Planner for Exact {
             lower_bound,
             optimal,
             notes,
+            alternatives,
         })
     }
 }

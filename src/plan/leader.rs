@@ -147,6 +147,7 @@ impl Planner for Leader {
             lower_bound: None,
             optimal: false,
             notes,
+            alternatives: Vec::new(),
         })
     }
 }

@@ -96,6 +96,7 @@ impl Planner for Maneuver {
                 lower_bound: None,
                 optimal: false,
                 notes: Vec::new(),
+                alternatives: Vec::new(),
             });
         }
         let margins: Vec<f64> = base
@@ -210,6 +211,7 @@ impl Planner for Maneuver {
             lower_bound: None,
             optimal: false,
             notes,
+            alternatives: Vec::new(),
         })
     }
 }

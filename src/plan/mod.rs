@@ -36,6 +36,9 @@ pub struct Candidate {
     pub optimal: bool,
     /// Notes for the report (budget cut, baseline shortfalls).
     pub notes: Vec<String>,
+    /// Runners-up by the continuous model, also turned into whole steps; the best verified
+    /// plan of all is reported.
+    pub alternatives: Vec<(Choice, Continuous)>,
 }
 
 /// Why a planner returned nothing.
@@ -373,13 +376,60 @@ fn solve_with_room(problem: &Problem, planner: &dyn Planner, tumble_room: f64) -
             return Report::without_plan(&problem.name, name, Status::Failed, why, ms(&clock))
         }
     };
-    let plan = match build_plan(&inst, &cand) {
+    // The planner's choice and its runners-up: each in whole steps and verified; the best
+    // verified plan wins (step rounding and turns can reorder them).
+    let mut options = vec![cand.clone()];
+    for (choice, continuous) in cand.alternatives.iter().cloned() {
+        options.push(Candidate {
+            choice,
+            continuous,
+            optimal: false,
+            alternatives: Vec::new(),
+            ..cand.clone()
+        });
+    }
+    let rank = |r: &Report| match r.status {
+        Status::Solved => 0,
+        Status::Approximate => 1,
+        Status::FailedVerification => 2,
+        _ => 3,
+    };
+    let mut best: Option<(usize, Report)> = None;
+    for (k, option) in options.iter().enumerate() {
+        let r = whole_steps(problem, &inst, name, option, ms(&clock));
+        let wins = best.as_ref().is_none_or(|(_, b)| {
+            (rank(&r), r.objective.unwrap_or(f64::INFINITY))
+                < (rank(b), b.objective.unwrap_or(f64::INFINITY) - 1e-9)
+        });
+        if wins {
+            best = Some((k, r));
+        }
+    }
+    let (k, mut report) = best.expect("the planner's own choice");
+    if k > 0 {
+        report.notes.push(format!(
+            "runner-up {k} of {} in the continuous model made the best whole-step plan",
+            options.len() - 1
+        ));
+    }
+    report.solve_ms = ms(&clock);
+    report
+}
+
+/// Whole steps, verification and report for one candidate.
+fn whole_steps(
+    problem: &Problem,
+    inst: &Instance,
+    name: &str,
+    cand: &Candidate,
+    solve_ms: f64,
+) -> Report {
+    let plan = match build_plan(inst, cand) {
         Ok(p) => p,
         Err(why) => {
-            return Report::without_plan(&problem.name, name, Status::Infeasible, why, ms(&clock))
+            return Report::without_plan(&problem.name, name, Status::Infeasible, why, solve_ms)
         }
     };
-    let solve_ms = ms(&clock);
     let planned_error = cand
         .continuous
         .errors
@@ -465,7 +515,7 @@ fn solve_with_room(problem: &Problem, planner: &dyn Planner, tumble_room: f64) -
         lower_bound,
         gap,
         optimal: cand.optimal,
-        notes: cand.notes,
+        notes: cand.notes.clone(),
         solve_ms,
     }
 }

@@ -783,6 +783,20 @@ fn deeper_moves(
     (choice, sol)
 }
 
+/// Up to three runners-up from `pool`: distinct from `chosen`, of its error class, best time
+/// first.
+fn runners_up(
+    mut pool: Vec<(Choice, Continuous)>,
+    chosen: &Choice,
+    sol: &Continuous,
+) -> Vec<(Choice, Continuous)> {
+    pool.retain(|(c, s)| c != chosen && s.error_sq <= sol.error_sq * (1.0 + 1e-6) + EXACT_ERROR_SQ);
+    pool.sort_by(|a, b| a.1.time_steps.total_cmp(&b.1.time_steps));
+    pool.dedup_by(|a, b| a.0 == b.0);
+    pool.truncate(3);
+    pool
+}
+
 /// Largest swarm the relaxed planner dives for; larger ones only round.
 const DIVE_MAX_ROBOTS: usize = 12;
 
@@ -815,6 +829,7 @@ impl Planner for Relaxed {
                 lower_bound: lb,
                 optimal: lb.is_some(),
                 notes: Vec::new(),
+                alternatives: Vec::new(),
             });
         }
         let sec = Sectors::new(inst, self.sectors);
@@ -841,11 +856,14 @@ impl Planner for Relaxed {
         let time_bound = relaxations[0].time;
         // Round the best sectors directly; dive for small swarms when that leaves a gap.
         let mut best: Option<(Choice, Continuous)> = None;
-        let consider = |choice: Choice, best: &mut Option<(Choice, Continuous)>| {
+        // Every feasible rounding goes to the pool of runners-up as well.
+        let mut pool: Vec<(Choice, Continuous)> = Vec::new();
+        let mut consider = |choice: Choice, best: &mut Option<(Choice, Continuous)>| {
             if let Some(sol) = evaluate(inst, &choice) {
                 if best.as_ref().is_none_or(|(_, b)| better(&sol, b)) {
-                    *best = Some((choice, sol));
+                    *best = Some((choice.clone(), sol.clone()));
                 }
+                pool.push((choice, sol));
             }
         };
         // Small swarms can afford to round every sector's solution.
@@ -955,11 +973,13 @@ impl Planner for Relaxed {
             let obj = if exact { sol.time_steps } else { sol.error_sq };
             obj <= lb * (1.0 + 1e-6) + 1e-9
         });
+        let alternatives = runners_up(pool, &choice, &sol);
         Ok(Candidate {
             choice,
             continuous: sol,
             lower_bound,
             optimal,
+            alternatives,
             notes,
         })
     }
