@@ -259,16 +259,7 @@ impl Model<'_> {
                     prog.eq(lin(&[(px, 1.0)]), p0.x);
                     prog.eq(lin(&[(py, 1.0)]), p0.y);
                 }
-                (None, Some(StartRegion::Rectangle { min, max })) => {
-                    prog.bound(px, min.x.max(lo.x), max.x.min(hi.x));
-                    prog.bound(py, min.y.max(lo.y), max.y.min(hi.y));
-                }
-                (None, Some(StartRegion::Segment { from, to })) => {
-                    let d = to - from;
-                    let nrm = Point::new(-d.y, d.x);
-                    prog.eq(lin(&[(px, nrm.x), (py, nrm.y)]), nrm.dot(&from));
-                    prog.bound_expr(lin(&[(px, d.x), (py, d.y)]), d.dot(&from), d.dot(&to));
-                }
+                (None, Some(region)) => start_in_region(&mut prog, region, px, py, lo, hi),
                 (None, None) => {}
             }
         }
@@ -506,6 +497,30 @@ impl Model<'_> {
         Err(ContinuousFailure::Infeasible(
             "the minimum distance between robots could not be kept after several linearisation rounds".into(),
         ))
+    }
+}
+
+/// A designed start `(x[px], x[py])` inside the start region and the box `[lo, hi]` (the
+/// workspace shrunk by the robot's margin).
+pub(crate) fn start_in_region(
+    prog: &mut Program,
+    region: StartRegion,
+    px: usize,
+    py: usize,
+    lo: Point,
+    hi: Point,
+) {
+    match region {
+        StartRegion::Rectangle { min, max } => {
+            prog.bound(px, min.x.max(lo.x), max.x.min(hi.x));
+            prog.bound(py, min.y.max(lo.y), max.y.min(hi.y));
+        }
+        StartRegion::Segment { from, to } => {
+            let d = to - from;
+            let nrm = Point::new(-d.y, d.x);
+            prog.eq(lin(&[(px, nrm.x), (py, nrm.y)]), nrm.dot(&from));
+            prog.bound_expr(lin(&[(px, d.x), (py, d.y)]), d.dot(&from), d.dot(&to));
+        }
     }
 }
 

@@ -12,10 +12,9 @@
 //! improve it while they help.
 
 use super::choices::{self, assignment_is_free, kind_columns, open_slots};
-use super::continuous::{self, min_radius, Choice, Continuous, EXACT_ERROR_SQ};
+use super::continuous::{self, min_radius, start_in_region, Choice, Continuous, EXACT_ERROR_SQ};
 use super::instance::Instance;
 use super::{Candidate, PlanError, Planner};
-use crate::problem::StartRegion;
 use crate::sim::{heading_vector, Point};
 use crate::solver::{Linear, Program, SolveStatus};
 
@@ -332,48 +331,25 @@ fn relax(
                 }
             }
             prog.eq(row, 0.0);
-            // Starts.
+            // Starts, inside the workspace shrunk by the robot's reach.
             let px = p + 2 * i + axis;
-            match (slot.start, inst.start_region) {
-                (Some(s0), _) => prog.eq(vec![(px, 1.0)], if axis == 0 { s0.x } else { s0.y }),
-                (None, Some(StartRegion::Rectangle { min, max })) => {
-                    let half = if axis == 0 {
-                        inst.workspace.width
-                    } else {
-                        inst.workspace.height
-                    } / 2.0
-                        - reach;
-                    let (lo, hi) = if axis == 0 {
-                        (min.x, max.x)
-                    } else {
-                        (min.y, max.y)
-                    };
-                    prog.bound(px, lo.max(-half), hi.min(half));
-                }
-                (None, Some(StartRegion::Segment { from, to })) => {
-                    if axis == 0 {
-                        let d = to - from;
-                        let nrm = Point::new(-d.y, d.x);
-                        prog.eq(
-                            vec![(p + 2 * i, nrm.x), (p + 2 * i + 1, nrm.y)],
-                            nrm.dot(&from),
-                        );
-                        prog.bound_expr(
-                            vec![(p + 2 * i, d.x), (p + 2 * i + 1, d.y)],
-                            d.dot(&from),
-                            d.dot(&to),
-                        );
-                    }
-                }
-                (None, None) => {}
-            }
-            // Formation and final inside the workspace.
             let half = if axis == 0 {
                 inst.workspace.width
             } else {
                 inst.workspace.height
             } / 2.0
                 - reach;
+            match (slot.start, inst.start_region) {
+                (Some(s0), _) => prog.eq(vec![(px, 1.0)], if axis == 0 { s0.x } else { s0.y }),
+                (None, Some(region)) if axis == 0 => {
+                    let h = Point::new(
+                        inst.workspace.width / 2.0 - reach,
+                        inst.workspace.height / 2.0 - reach,
+                    );
+                    start_in_region(&mut prog, region, p + 2 * i, p + 2 * i + 1, -h, h);
+                }
+                _ => {}
+            }
             // Only the final station: the intermediate ones depend on how the motion is
             // split into legs, which the relaxation leaves open.
             let mut fin = pivot.clone();
