@@ -343,7 +343,7 @@ pub const PANIC: &str = "panic";
 pub const INVALID: &str = "invalid";
 
 /// One run of one planner on one problem: a row of `runs.csv`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunRow {
     pub problem: String,
     /// `library`, `designed`, `given` or `reverse`.
@@ -360,27 +360,37 @@ pub struct RunRow {
     pub solved: bool,
     /// Wall time of the whole run (plan, steps, verification), ms; for a timeout, the time the
     /// harness waited. Empty for invalid problems.
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub time_ms: Option<f64>,
     /// Planning time the planner reports (without the verification), ms.
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub solve_ms: Option<f64>,
     pub steps: Option<usize>,
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub duration_s: Option<f64>,
     /// Length of the plan's path in (A, B) space ([`plan::Plan::unit_path_length`]).
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub path_length: Option<f64>,
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub max_error_mm: Option<f64>,
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub min_clearance_mm: Option<f64>,
     /// Duration (s) for solved plans, RMS pattern error (mm) for approximate ones.
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub objective: Option<f64>,
     /// `duration_s` or `rms_error_mm`.
     pub objective_kind: Option<String>,
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub lower_bound: Option<f64>,
     /// Whether the planner claims its plan optimal.
     pub optimal: bool,
     /// Best objective of the same kind among verified runs on this problem (any planner).
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub best_objective: Option<f64>,
     /// The planner that reached `best_objective` (exact when it ties).
     pub best_by: Option<String>,
     /// (objective - best_objective) / best_objective.
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub gap: Option<f64>,
     pub reason: String,
 }
@@ -805,7 +815,7 @@ pub fn process_peak_kib() -> Option<u64> {
 // Aggregates.
 
 /// Per-planner figures over a scope of rows: a row of `compare.csv`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Aggregate {
     /// `all`, `common` (problems every planner ran on) or a set (`library`, `designed`, ...).
     pub scope: String,
@@ -815,6 +825,7 @@ pub struct Aggregate {
     pub runs: usize,
     /// Verified runs (solved + approximate).
     pub solved: usize,
+    #[serde(serialize_with = "crate::export::finite")]
     pub success_rate: f64,
     /// Runs by status.
     pub exact: usize,
@@ -826,14 +837,21 @@ pub struct Aggregate {
     pub panic: usize,
     pub invalid: usize,
     /// Over runs with a time (all but invalid; timeouts at the time waited).
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub median_time_ms: Option<f64>,
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub p95_time_ms: Option<f64>,
     /// Over verified runs.
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub median_steps: Option<f64>,
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub mean_error_mm: Option<f64>,
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub max_error_mm: Option<f64>,
     /// Over runs with a gap to the best known.
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub median_gap: Option<f64>,
+    #[serde(serialize_with = "crate::export::finite_opt")]
     pub max_gap: Option<f64>,
     pub gap_runs: usize,
 }
@@ -1576,17 +1594,12 @@ pub fn write_outputs(
     Ok(())
 }
 
-/// `items` as CSV with a header row.
-pub fn write_rows<T: Serialize>(
+/// `items` as CSV with a header row (also when there are none).
+pub fn write_rows<T: Serialize + Default + Clone>(
     out: &mut dyn std::io::Write,
     items: &[T],
 ) -> Result<(), csv::Error> {
-    let mut w = csv::Writer::from_writer(out);
-    for item in items {
-        w.serialize(item)?;
-    }
-    w.flush()?;
-    Ok(())
+    crate::export::write_rows(out, items.iter().cloned())
 }
 
 #[cfg(test)]

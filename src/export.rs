@@ -1,4 +1,5 @@
-//! Writing results: CSV files, written whole or not at all.
+//! Writing results: CSV files, written whole or not at all, always with their header, and
+//! never with a non-finite number.
 
 use crate::robot::Robot;
 use crate::sim::Trajectory;
@@ -33,19 +34,83 @@ pub fn write_atomically(
         _ => Path::new("."),
     };
     std::fs::create_dir_all(dir).map_err(io)?;
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io)?;
+    let mut builder = tempfile::Builder::new();
+    // The temporary file's mode survives the rename: ask for the usual 0666, less the umask.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let mut tmp = builder.tempfile_in(dir).map_err(io)?;
     write(tmp.as_file_mut())?;
     tmp.as_file_mut().flush().map_err(io)?;
     tmp.persist(path).map_err(|e| io(e.error))?;
     Ok(())
 }
 
-#[derive(Serialize)]
+/// Most rows a trajectory CSV written by `magswarm simulate` may have.
+pub const MAX_TRAJECTORY_ROWS: u64 = 100_000_000;
+
+/// Serialize a number that must be finite: a non-finite one fails the whole file.
+pub fn finite<S: serde::Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if v.is_finite() {
+        s.serialize_f64(*v)
+    } else {
+        Err(serde::ser::Error::custom(format!(
+            "refusing to write the non-finite number {v}"
+        )))
+    }
+}
+
+/// [`finite`] for an optional number (empty when absent).
+pub fn finite_opt<S: serde::Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+    match v {
+        Some(v) if !v.is_finite() => Err(serde::ser::Error::custom(format!(
+            "refusing to write the non-finite number {v}"
+        ))),
+        _ => v.serialize(s),
+    }
+}
+
+/// `rows` as CSV with a header row, also when there are none (the header then comes from a
+/// default row).
+pub fn write_rows<T: Serialize + Default>(
+    out: &mut dyn Write,
+    rows: impl IntoIterator<Item = T>,
+) -> Result<(), csv::Error> {
+    let mut w = csv::Writer::from_writer(out);
+    let mut any = false;
+    for row in rows {
+        w.serialize(row)?;
+        any = true;
+    }
+    if !any {
+        w.write_record(&header_of::<T>()?)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// The CSV header serde gives rows of type `T`, read off a default row.
+fn header_of<T: Serialize + Default>() -> Result<csv::StringRecord, csv::Error> {
+    let mut probe = csv::Writer::from_writer(Vec::new());
+    probe.serialize(T::default())?;
+    let bytes = probe
+        .into_inner()
+        .map_err(|e| csv::Error::from(e.into_error()))?;
+    Ok(csv::Reader::from_reader(&bytes[..]).headers()?.clone())
+}
+
+#[derive(Default, Serialize)]
 struct TrajectoryRow<'a> {
+    #[serde(serialize_with = "finite")]
     t_s: f64,
     robot: &'a str,
+    #[serde(serialize_with = "finite")]
     x_mm: f64,
+    #[serde(serialize_with = "finite")]
     y_mm: f64,
+    #[serde(serialize_with = "finite")]
     heading_deg: f64,
     /// Index of the step the sample lies in (empty for the start).
     step: Option<usize>,
@@ -57,10 +122,31 @@ pub fn write_trajectory_csv(
     robots: &[Robot],
     trajectory: &Trajectory,
 ) -> Result<(), csv::Error> {
-    let mut w = csv::Writer::from_writer(out);
+    let mut w = TrajectoryWriter::new(out, robots)?;
     for sample in &trajectory.samples {
-        for (robot, p) in robots.iter().zip(&sample.positions) {
-            w.serialize(TrajectoryRow {
+        w.sample(sample)?;
+    }
+    w.finish()
+}
+
+/// Writes a trajectory CSV sample by sample, so a simulation can stream into it.
+pub struct TrajectoryWriter<'a> {
+    w: csv::Writer<&'a mut dyn Write>,
+    robots: &'a [Robot],
+}
+
+impl<'a> TrajectoryWriter<'a> {
+    /// A writer that has written the header.
+    pub fn new(out: &'a mut dyn Write, robots: &'a [Robot]) -> Result<Self, csv::Error> {
+        let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(out);
+        w.write_record(&header_of::<TrajectoryRow>()?)?;
+        Ok(TrajectoryWriter { w, robots })
+    }
+
+    /// One row per robot of `sample`.
+    pub fn sample(&mut self, sample: &crate::sim::Sample) -> Result<(), csv::Error> {
+        for (robot, p) in self.robots.iter().zip(&sample.positions) {
+            self.w.serialize(TrajectoryRow {
                 t_s: sample.t_s,
                 robot: &robot.name,
                 x_mm: p.x,
@@ -69,9 +155,13 @@ pub fn write_trajectory_csv(
                 step: sample.step,
             })?;
         }
+        Ok(())
     }
-    w.flush()?;
-    Ok(())
+
+    pub fn finish(mut self) -> Result<(), csv::Error> {
+        self.w.flush()?;
+        Ok(())
+    }
 }
 
 /// Write a CSV file atomically with `write`.
@@ -88,17 +178,26 @@ pub fn write_csv_file(
 }
 
 /// `assignment.csv`: one row per robot.
-#[derive(Serialize)]
+#[derive(Default, Serialize)]
 struct AssignmentRow<'a> {
     robot: &'a str,
+    #[serde(serialize_with = "finite")]
     pivot_separation_mm: f64,
+    #[serde(serialize_with = "finite")]
     tumble_length_mm: f64,
+    #[serde(serialize_with = "finite")]
     start_x_mm: f64,
+    #[serde(serialize_with = "finite")]
     start_y_mm: f64,
+    #[serde(serialize_with = "finite")]
     target_x_mm: f64,
+    #[serde(serialize_with = "finite")]
     target_y_mm: f64,
+    #[serde(serialize_with = "finite")]
     final_x_mm: f64,
+    #[serde(serialize_with = "finite")]
     final_y_mm: f64,
+    #[serde(serialize_with = "finite")]
     error_mm: f64,
 }
 
@@ -108,9 +207,7 @@ pub fn write_assignment_csv(
     plan: &crate::plan::Plan,
     v: &crate::verify::Verification,
 ) -> Result<(), csv::Error> {
-    let mut w = csv::Writer::from_writer(out);
-    for (i, r) in plan.robots.iter().enumerate() {
-        w.serialize(AssignmentRow {
+    let rows = plan.robots.iter().enumerate().map(|(i, r)| AssignmentRow {
             robot: &r.name,
             pivot_separation_mm: r.primary_separation(),
             tumble_length_mm: r.tumble_length,
@@ -121,31 +218,32 @@ pub fn write_assignment_csv(
             final_x_mm: v.finals[i].x,
             final_y_mm: v.finals[i].y,
             error_mm: v.errors[i],
-        })?;
-    }
-    w.flush()?;
-    Ok(())
+        });
+    write_rows(out, rows)
 }
 
-#[derive(Serialize)]
+#[derive(Default, Serialize)]
 struct ScheduleRow {
     step: usize,
     primitive: &'static str,
     pivot: Option<&'static str>,
+    #[serde(serialize_with = "finite_opt")]
     angle_deg: Option<f64>,
     sense: Option<i32>,
+    #[serde(serialize_with = "finite")]
     heading_deg: f64,
+    #[serde(serialize_with = "finite")]
     t_start_s: f64,
+    #[serde(serialize_with = "finite")]
     t_end_s: f64,
 }
 
 /// `schedule.csv`: one row per primitive, with the heading before it.
 pub fn write_schedule_csv(out: &mut dyn Write, plan: &crate::plan::Plan) -> Result<(), csv::Error> {
     use crate::motion::{PivotEnd, Primitive};
-    let mut w = csv::Writer::from_writer(out);
     let mut heading = plan.heading_deg;
     let mut t = 0.0;
-    for (k, step) in plan.schedule.steps.iter().enumerate() {
+    let rows = plan.schedule.steps.iter().enumerate().map(|(k, step)| {
         let (pivot, angle_deg, sense) = match step.primitive {
             Primitive::Pivot { end, sweep_deg, .. } => (
                 Some(if end == PivotEnd::S { "S" } else { "N" }),
@@ -155,7 +253,7 @@ pub fn write_schedule_csv(out: &mut dyn Write, plan: &crate::plan::Plan) -> Resu
             Primitive::Tumble { sense } => (None, None, Some(sense.sign() as i32)),
             Primitive::Turn { angle_deg } => (None, Some(angle_deg), None),
         };
-        w.serialize(ScheduleRow {
+        let row = ScheduleRow {
             step: k,
             primitive: step.primitive.kind(),
             pivot,
@@ -164,28 +262,29 @@ pub fn write_schedule_csv(out: &mut dyn Write, plan: &crate::plan::Plan) -> Resu
             heading_deg: heading,
             t_start_s: t,
             t_end_s: t + step.duration_s,
-        })?;
+        };
         heading += step.primitive.heading_change();
         t += step.duration_s;
-    }
-    w.flush()?;
-    Ok(())
+        row
+    });
+    write_rows(out, rows)
 }
 
-#[derive(Serialize)]
+#[derive(Default, Serialize)]
 struct FieldRow {
+    #[serde(serialize_with = "finite")]
     t_s: f64,
-    #[serde(rename = "bx_mT")]
+    #[serde(rename = "bx_mT", serialize_with = "finite")]
     bx: f64,
-    #[serde(rename = "by_mT")]
+    #[serde(rename = "by_mT", serialize_with = "finite")]
     by: f64,
-    #[serde(rename = "bz_mT")]
+    #[serde(rename = "bz_mT", serialize_with = "finite")]
     bz: f64,
-    #[serde(rename = "ix_A")]
+    #[serde(rename = "ix_A", serialize_with = "finite")]
     ix: f64,
-    #[serde(rename = "iy_A")]
+    #[serde(rename = "iy_A", serialize_with = "finite")]
     iy: f64,
-    #[serde(rename = "iz_A")]
+    #[serde(rename = "iz_A", serialize_with = "finite")]
     iz: f64,
 }
 
@@ -195,9 +294,7 @@ pub fn write_field_csv(
     field: &[crate::field::FieldSample],
     currents: &[crate::field::CurrentSample],
 ) -> Result<(), csv::Error> {
-    let mut w = csv::Writer::from_writer(out);
-    for (f, c) in field.iter().zip(currents) {
-        w.serialize(FieldRow {
+    let rows = field.iter().zip(currents).map(|(f, c)| FieldRow {
             t_s: f.t_s,
             bx: f.bx_mt,
             by: f.by_mt,
@@ -205,28 +302,34 @@ pub fn write_field_csv(
             ix: c.ix_a,
             iy: c.iy_a,
             iz: c.iz_a,
-        })?;
-    }
-    w.flush()?;
-    Ok(())
+        });
+    write_rows(out, rows)
 }
 
 /// One row of `summary.csv`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct SummaryRow {
     pub problem: String,
     pub planner: String,
     pub status: String,
     pub robots: usize,
     pub steps: usize,
+    #[serde(serialize_with = "finite")]
     pub duration_s: f64,
+    #[serde(serialize_with = "finite_opt")]
     pub max_error_mm: Option<f64>,
     /// Smallest clearance of a footprint to a wall or obstacle (mm).
+    #[serde(serialize_with = "finite_opt")]
     pub min_clearance_mm: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
     pub objective: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
     pub lower_bound: Option<f64>,
+    #[serde(serialize_with = "finite")]
     pub solve_ms: f64,
+    #[serde(serialize_with = "finite_opt")]
     pub min_robot_distance_mm: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
     pub gap: Option<f64>,
     pub reason: String,
 }
@@ -277,12 +380,7 @@ impl SummaryRow {
 
 /// `summary.csv` for a batch.
 pub fn write_summary_csv(out: &mut dyn Write, rows: &[SummaryRow]) -> Result<(), csv::Error> {
-    let mut w = csv::Writer::from_writer(out);
-    for r in rows {
-        w.serialize(r)?;
-    }
-    w.flush()?;
-    Ok(())
+    write_rows(out, rows.iter().cloned())
 }
 
 /// Write every output of one report into `dir`: assignment, schedule, field, trajectory (when

@@ -5,6 +5,7 @@
 //! [`Schedule`] of [`Primitive`]s is simulated exactly ([`sim`]); results are exported
 //! ([`export`]). Robot `i` is always at `p_i(0) + s_i A + t_i B` ([`sim::UnitState`]).
 
+pub mod batch;
 pub mod closed_form;
 pub mod compare;
 pub mod controllability;

@@ -1,7 +1,7 @@
 //! The `magswarm` command: a thin layer over the library.
 
 use clap::{Parser, Subcommand};
-use magswarm::{compare, controllability, export, input, plan, report, sim::Simulator};
+use magswarm::{batch, compare, controllability, export, input, sim::Simulator};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -18,8 +18,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Validate problem files (`*.toml`) and schedule files (`*.schedule.toml`); folders are
-    /// searched for both, other files are skipped.
+    /// Validate problem files and schedule files (`*.schedule.toml`): a file named here is
+    /// read whatever its extension; folders are searched recursively for `*.toml`.
     Check {
         /// Files or folders.
         #[arg(required = true)]
@@ -32,8 +32,8 @@ enum Command {
         /// Output CSV (default: standard output).
         #[arg(short, long)]
         out: Option<PathBuf>,
-        /// Samples inside each step, the last at its end.
-        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+        /// Samples inside each step, the last at its end (1 to 1000).
+        #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=1000))]
         samples_per_step: u32,
     },
     /// Plan problem files (or folders of them), verify every plan by simulation, and with
@@ -42,8 +42,8 @@ enum Command {
         /// Problem files or folders.
         #[arg(required = true)]
         paths: Vec<PathBuf>,
-        /// Planners, comma-separated: leader, relaxed, exact (default: the file's `planner`,
-        /// else relaxed).
+        /// Planners, comma-separated: leader, relaxed, exact, maneuver (default: the file's
+        /// `planner`, else relaxed).
         #[arg(long, value_delimiter = ',')]
         planner: Vec<String>,
         /// Folder for DIR/<problem>/<planner>/*.csv, figure.svg and DIR/summary.csv.
@@ -143,14 +143,27 @@ enum Failure {
     Refused(usize, usize),
     #[error("{0} of {1} problems not solved")]
     Unsolved(usize, usize),
+    #[error("{0}")]
+    Nothing(String),
+    #[error("{0}")]
+    Batch(#[from] batch::BatchError),
+    #[error("{0} of {1} plans could not be written")]
+    ExportFailed(usize, usize),
 }
 
 fn exit_code(failure: &Failure) -> u8 {
+    use batch::BatchError;
     match failure {
-        Failure::Input(_) | Failure::Refused(..) | Failure::Unsolved(..) => 1,
-        Failure::Usage(_) => 2,
+        Failure::Input(_) | Failure::Refused(..) | Failure::Unsolved(..) | Failure::Nothing(_) => 1,
+        Failure::Usage(_)
+        | Failure::Batch(BatchError::List { .. })
+        | Failure::Batch(BatchError::UnknownPlanner(_))
+        | Failure::Batch(BatchError::Jobs(_)) => 2,
         Failure::Sim(_) => 3,
-        Failure::Export(_) => 4,
+        Failure::Export(_)
+        | Failure::ExportFailed(..)
+        | Failure::Batch(BatchError::OutputFolder { .. })
+        | Failure::Batch(BatchError::Summary(_)) => 4,
     }
 }
 
@@ -213,39 +226,24 @@ fn main() -> ExitCode {
     }
 }
 
-fn is_schedule(path: &Path) -> bool {
-    path.to_string_lossy().ends_with(".schedule.toml")
-}
-
-fn collect_toml(path: &Path, out: &mut Vec<PathBuf>) -> Result<(), Failure> {
-    if path.is_dir() {
-        let entries = std::fs::read_dir(path)
-            .map_err(|e| Failure::Usage(format!("{}: {e}", path.display())))?;
-        let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
-        paths.sort();
-        for p in paths {
-            if p.is_dir() || p.extension().is_some_and(|e| e == "toml") {
-                collect_toml(&p, out)?;
-            }
-        }
-    } else if path.extension().is_some_and(|e| e == "toml") {
-        out.push(path.to_path_buf());
-    } else if path.exists() {
-        eprintln!("skipped {} (not a .toml file)", path.display());
-    } else {
-        out.push(path.to_path_buf());
+/// The files of `paths` (see [`batch::collect`]); none at all is an error.
+fn files_of(paths: &[PathBuf]) -> Result<Vec<PathBuf>, Failure> {
+    let files = batch::collect(paths)?;
+    if files.is_empty() {
+        let named: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+        return Err(Failure::Nothing(format!(
+            "no .toml files in {}: nothing was read",
+            named.join(", ")
+        )));
     }
-    Ok(())
+    Ok(files)
 }
 
 fn check(paths: &[PathBuf]) -> Result<(), Failure> {
-    let mut files = Vec::new();
-    for p in paths {
-        collect_toml(p, &mut files)?;
-    }
+    let files = files_of(paths)?;
     let mut refused = 0;
     for file in &files {
-        let outcome = if is_schedule(file) {
+        let outcome = if batch::is_schedule(file) {
             input::load_schedule(file).map(|s| {
                 format!(
                     "schedule, {} robots, {} steps",
@@ -278,129 +276,54 @@ fn solve(
     jobs: Option<usize>,
     format: Format,
 ) -> Result<(), Failure> {
-    use rayon::prelude::*;
-    for name in planners {
-        if plan::planner(name).is_none() {
-            return Err(Failure::Usage(format!(
-                "unknown planner '{name}' (known: {})",
-                plan::PLANNERS.join(", ")
-            )));
-        }
+    let files = files_of(paths)?;
+    if files.iter().all(|f| batch::is_schedule(f)) {
+        return Err(Failure::Nothing(
+            "only schedule files were given: nothing to solve".into(),
+        ));
     }
-    let mut files = Vec::new();
-    for p in paths {
-        collect_toml(p, &mut files)?;
-    }
-    files.retain(|f| !is_schedule(f));
-    // Every (file, planner) pair is one job.
-    let jobs_list: Vec<(PathBuf, Option<String>)> = files
-        .iter()
-        .flat_map(|f| {
-            if planners.is_empty() {
-                vec![(f.clone(), None)]
-            } else {
-                planners
-                    .iter()
-                    .map(|p| (f.clone(), Some(p.clone())))
-                    .collect()
-            }
-        })
-        .collect();
+    let settings = batch::Settings {
+        planners: planners.to_vec(),
+        out: out.map(Path::to_path_buf),
+        jobs: jobs.unwrap_or(0),
+        ..Default::default()
+    };
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        indicatif::ProgressBar::new(jobs_list.len() as u64)
+        let jobs = files.len() * planners.len().max(1);
+        indicatif::ProgressBar::new(jobs as u64)
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.unwrap_or(0))
-        .build()
-        .map_err(|e| Failure::Usage(format!("--jobs: {e}")))?;
-    let results: Vec<(export::SummaryRow, String, bool)> = pool.install(|| {
-        jobs_list
-            .par_iter()
-            .map(|(file, planner)| {
-                let outcome = solve_one(file, planner.as_deref(), out);
-                bar.inc(1);
-                outcome
-            })
-            .collect()
-    });
+    let result = batch::solve(&files, &settings, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let mut unsolved = 0;
-    for (row, text, ok) in &results {
-        if !ok {
-            unsolved += 1;
-        }
+    for o in &result.outcomes {
         if format == Format::Text {
-            print!("{text}");
+            print!("{}", o.text);
         } else {
+            let r = &o.row;
             println!(
                 "{} [{}]: {} ({} steps, {:.1} s)",
-                row.problem, row.planner, row.status, row.steps, row.duration_s
+                r.problem, r.planner, r.status, r.steps, r.duration_s
+            );
+        }
+        if let Some(why) = &o.export_error {
+            eprintln!(
+                "error: {} [{}]: export failed: {why}",
+                o.row.problem, o.row.planner
             );
         }
     }
-    if let Some(dir) = out {
-        let rows: Vec<export::SummaryRow> = results.iter().map(|r| r.0.clone()).collect();
-        export::write_csv_file(&dir.join("summary.csv"), |w| {
-            export::write_summary_csv(w, &rows)
-        })?;
-        eprintln!("wrote {}", dir.join("summary.csv").display());
+    if let Some(path) = &result.summary {
+        eprintln!("wrote {}", path.display());
     }
-    if unsolved > 0 {
-        return Err(Failure::Unsolved(unsolved, results.len()));
+    let total = result.outcomes.len();
+    if result.export_failures() > 0 {
+        return Err(Failure::ExportFailed(result.export_failures(), total));
+    }
+    if result.unsolved() > 0 {
+        return Err(Failure::Unsolved(result.unsolved(), total));
     }
     Ok(())
-}
-
-/// Solve one file with one planner: its summary row, its text report, and whether it solved.
-fn solve_one(
-    file: &Path,
-    planner: Option<&str>,
-    out: Option<&Path>,
-) -> (export::SummaryRow, String, bool) {
-    let stem = file
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let problem = match input::load_problem(file) {
-        Ok(p) => p,
-        Err(e) => {
-            let name = planner.unwrap_or("relaxed");
-            return (
-                export::SummaryRow::refused(&stem, name, e.to_string()),
-                format!("refused {e}\n"),
-                false,
-            );
-        }
-    };
-    let name = planner
-        .or(problem.planner.as_deref())
-        .unwrap_or("relaxed")
-        .to_string();
-    let Some(p) = plan::planner(&name) else {
-        let why = format!("{}: planner: unknown planner '{name}'", file.display());
-        return (
-            export::SummaryRow::refused(&problem.name, &name, why.clone()),
-            why + "\n",
-            false,
-        );
-    };
-    let report = plan::solve(&problem, p.as_ref());
-    let ok = matches!(
-        report.status,
-        plan::Status::Solved | plan::Status::Approximate
-    );
-    let mut text = report::text(&report);
-    if let Some(dir) = out {
-        if let Err(e) =
-            export::write_report_dir(&dir.join(&problem.name).join(&name), &problem, &report)
-        {
-            text.push_str(&format!("  export failed: {e}\n"));
-            return (export::SummaryRow::of(&report), text, false);
-        }
-    }
-    (export::SummaryRow::of(&report), text, ok)
 }
 
 fn parse_kinds(kinds: &[String]) -> Result<Vec<compare::InstanceKind>, Failure> {
@@ -477,11 +400,8 @@ fn compare(args: CompareArgs) -> Result<(), Failure> {
             compare::parse_cap(cap).map_err(|e| Failure::Usage(format!("--max-robots {e}")))?;
         settings.max_robots.insert(name, n);
     }
-    let mut files = Vec::new();
-    for p in &args.paths {
-        collect_toml(p, &mut files)?;
-    }
-    files.retain(|f| !is_schedule(f));
+    let mut files = batch::collect(&args.paths)?;
+    files.retain(|f| !batch::is_schedule(f));
     files.dedup();
     let mut instances: Vec<compare::Instance> = files
         .iter()
@@ -598,18 +518,38 @@ fn generate(
 
 fn simulate(schedule: &Path, out: Option<&Path>, samples_per_step: usize) -> Result<(), Failure> {
     let file = input::load_schedule(schedule)?;
-    let trajectory =
-        Simulator::new(&file.robots).simulate(&file.start, &file.schedule, samples_per_step)?;
+    let rows = (file.schedule.len() as u64 * samples_per_step as u64 + 1)
+        .saturating_mul(file.robots.len() as u64);
+    if rows > export::MAX_TRAJECTORY_ROWS {
+        return Err(Failure::Usage(format!(
+            "{}: {} steps x {samples_per_step} samples x {} robots make {rows} rows, more than the {} a trajectory may have; lower --samples-per-step",
+            schedule.display(),
+            file.schedule.len(),
+            file.robots.len(),
+            export::MAX_TRAJECTORY_ROWS
+        )));
+    }
+    let sim = Simulator::new(&file.robots);
+    // The final state first: it checks the whole schedule before any row is written.
+    let end = sim.run(&file.start, &file.schedule)?;
+    let stream = |w: &mut dyn std::io::Write| -> Result<(), csv::Error> {
+        let mut rows = export::TrajectoryWriter::new(w, &file.robots)?;
+        sim.for_each_sample(&file.start, &file.schedule, samples_per_step, |s| {
+            rows.sample(s).map_err(Streamed::Csv)
+        })
+        .map_err(|e| match e {
+            Streamed::Csv(e) => e,
+            Streamed::Sim(e) => csv::Error::from(std::io::Error::other(e.to_string())),
+        })?;
+        rows.finish()
+    };
     match out {
         Some(path) => {
-            export::write_csv_file(path, |w| {
-                export::write_trajectory_csv(w, &file.robots, &trajectory)
-            })?;
-            let end = trajectory.final_state();
+            export::write_csv_file(path, stream)?;
             eprintln!(
                 "wrote {} ({} samples, {:.3} s)",
                 path.display(),
-                trajectory.samples.len(),
+                1 + file.schedule.len() * samples_per_step,
                 file.schedule.duration_s()
             );
             for (r, p) in file.robots.iter().zip(&end.positions) {
@@ -620,15 +560,25 @@ fn simulate(schedule: &Path, out: Option<&Path>, samples_per_step: usize) -> Res
         None => {
             let stdout = std::io::stdout();
             let mut lock = stdout.lock();
-            export::write_trajectory_csv(&mut lock, &file.robots, &trajectory).map_err(
-                |source| export::ExportError::Csv {
-                    path: "<stdout>".into(),
-                    source,
-                },
-            )?;
+            stream(&mut lock).map_err(|source| export::ExportError::Csv {
+                path: "<stdout>".into(),
+                source,
+            })?;
         }
     }
     Ok(())
+}
+
+/// What can stop a trajectory streamed into a CSV.
+enum Streamed {
+    Csv(csv::Error),
+    Sim(magswarm::SimError),
+}
+
+impl From<magswarm::SimError> for Streamed {
+    fn from(e: magswarm::SimError) -> Self {
+        Streamed::Sim(e)
+    }
 }
 
 fn controllability(file: &Path) -> Result<(), Failure> {

@@ -260,46 +260,57 @@ impl Simulator {
         schedule: &Schedule,
         samples_per_step: usize,
     ) -> Result<Trajectory, SimError> {
+        let mut samples = Vec::with_capacity(1 + schedule.len().saturating_mul(samples_per_step));
+        self.for_each_sample(start, schedule, samples_per_step, |s| {
+            samples.push(s.clone());
+            Ok::<(), SimError>(())
+        })?;
+        Ok(Trajectory { samples })
+    }
+
+    /// The samples of [`Simulator::simulate`], handed to `visit` one at a time instead of
+    /// kept: memory stays one sample whatever the schedule's length. The first error, of the
+    /// simulation or of `visit`, ends the run.
+    pub fn for_each_sample<E: From<SimError>>(
+        &self,
+        start: &SwarmState,
+        schedule: &Schedule,
+        samples_per_step: usize,
+        mut visit: impl FnMut(&Sample) -> Result<(), E>,
+    ) -> Result<(), E> {
         self.check_state(start)?;
         if samples_per_step == 0 {
-            return Err(SimError::NoSamples);
+            return Err(SimError::NoSamples.into());
         }
-        let mut samples = Vec::with_capacity(1 + schedule.len() * samples_per_step);
-        samples.push(Sample {
+        let mut sample = Sample {
             t_s: 0.0,
             step: None,
             heading_deg: start.heading_deg,
             positions: start.positions.clone(),
-        });
+        };
+        visit(&sample)?;
         let mut state = start.clone();
         let mut t0 = 0.0;
         for (k, step) in schedule.steps.iter().enumerate() {
             let seps = self.separations_for(&step.primitive, k)?;
             for j in 1..=samples_per_step {
                 let fraction = j as f64 / samples_per_step as f64;
-                let mut positions = vec![Point::zeros(); self.robots()];
-                let heading_deg = self.place(
+                sample.heading_deg = self.place(
                     seps,
                     &state.positions,
                     &step.primitive,
                     state.heading_deg,
                     fraction,
-                    &mut positions,
+                    &mut sample.positions,
                 );
-                samples.push(Sample {
-                    t_s: t0 + fraction * step.duration_s,
-                    step: Some(k),
-                    heading_deg,
-                    positions,
-                });
+                sample.t_s = t0 + fraction * step.duration_s;
+                sample.step = Some(k);
+                visit(&sample)?;
             }
-            let last = samples.last().expect("just pushed");
-            state = SwarmState {
-                positions: last.positions.clone(),
-                heading_deg: last.heading_deg,
-            };
+            state.positions.copy_from_slice(&sample.positions);
+            state.heading_deg = sample.heading_deg;
             t0 += step.duration_s;
         }
-        Ok(Trajectory { samples })
+        Ok(())
     }
 }

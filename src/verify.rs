@@ -62,7 +62,52 @@ fn polygon_distance(a: &Polygon, b: &Polygon) -> f64 {
     one_way(a, b).min(one_way(b, a))
 }
 
-/// Simulate `schedule` from `start` and check it against `req`.
+/// Most robot positions the trajectory a verification returns holds; longer plans keep fewer
+/// samples per step (down to one, the step's end). Every sample is still checked.
+pub const TRAJECTORY_POINTS: usize = 4_000_000;
+
+/// Bounding box (lower-left, upper-right) of a polygon.
+fn bounds(p: &Polygon) -> (Point, Point) {
+    p.vertices.iter().fold(
+        (Point::repeat(f64::INFINITY), Point::repeat(f64::NEG_INFINITY)),
+        |(lo, hi), v| (lo.inf(v), hi.sup(v)),
+    )
+}
+
+/// Distance between two boxes (zero when they meet): a lower bound on their contents' distance.
+fn box_distance(a: (Point, Point), b: (Point, Point)) -> f64 {
+    let dx = (b.0.x - a.1.x).max(a.0.x - b.1.x).max(0.0);
+    let dy = (b.0.y - a.1.y).max(a.0.y - b.1.y).max(0.0);
+    dx.hypot(dy)
+}
+
+/// Pairs of robots closer than `window`, found by a sweep along the axis of larger spread:
+/// calls `close(i, j, d)` for each such pair, `window` shrinking to what it returns.
+fn close_pairs(pos: &[Point], order: &mut Vec<usize>, mut window: f64, mut close: impl FnMut(usize, usize, f64) -> f64) {
+    let (lo, hi) = pos.iter().fold(
+        (Point::repeat(f64::INFINITY), Point::repeat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    );
+    let axis = usize::from(hi.y - lo.y > hi.x - lo.x);
+    order.clear();
+    order.extend(0..pos.len());
+    order.sort_unstable_by(|&a, &b| pos[a][axis].total_cmp(&pos[b][axis]));
+    for (k, &i) in order.iter().enumerate() {
+        for &j in &order[k + 1..] {
+            if pos[j][axis] - pos[i][axis] > window {
+                break;
+            }
+            let d = (pos[i] - pos[j]).norm();
+            if d <= window {
+                window = close(i.min(j), i.max(j), d);
+            }
+        }
+    }
+}
+
+/// Simulate `schedule` from `start` and check it against `req`: every one of
+/// [`SAMPLES_PER_STEP`] samples per step is checked as it is made; the trajectory returned keeps
+/// at most about [`TRAJECTORY_POINTS`] positions.
 pub fn verify(
     robots: &[Robot],
     start: &SwarmState,
@@ -70,13 +115,13 @@ pub fn verify(
     schedule: &Schedule,
     req: &Requirements,
 ) -> Result<(Verification, Trajectory), SimError> {
-    let traj = Simulator::new(robots).simulate(start, schedule, SAMPLES_PER_STEP)?;
     let mut violations: Vec<String> = Vec::new();
-    let mut note = |kind: &str, text: String| {
+    // The first violation of each kind.
+    fn note(violations: &mut Vec<String>, kind: &str, text: String) {
         if !violations.iter().any(|v| v.starts_with(kind)) {
             violations.push(format!("{kind}: {text}"));
         }
-    };
+    }
     let lim = req.limits;
     for (k, step) in schedule.steps.iter().enumerate() {
         match step.primitive {
@@ -84,6 +129,7 @@ pub fn verify(
                 let s = sweep_deg.abs();
                 if s < lim.sweep_min_deg - 1e-9 || s > lim.sweep_max_deg + 1e-9 {
                     note(
+                        &mut violations,
                         "sweep",
                         format!(
                             "step {k} sweeps {sweep_deg:.6} deg, outside [{}, {}]",
@@ -94,6 +140,7 @@ pub fn verify(
             }
             Primitive::Turn { .. } if !lim.turn_in_place => {
                 note(
+                    &mut violations,
                     "turn",
                     format!("step {k} turns in place, which the problem forbids"),
                 );
@@ -120,6 +167,7 @@ pub fn verify(
             };
             if !inside {
                 note(
+                    &mut violations,
                     "start",
                     format!(
                         "robot '{}' starts at ({:.3}, {:.3}), outside the start region",
@@ -129,7 +177,111 @@ pub fn verify(
             }
         }
     }
-    let end = traj.final_state();
+    // Samples kept for the trajectory: every `stride`-th of each step's (a power of two).
+    let points = robots
+        .len()
+        .saturating_mul(schedule.len())
+        .saturating_mul(SAMPLES_PER_STEP);
+    let mut stride = 1;
+    while stride < SAMPLES_PER_STEP && points / stride > TRAJECTORY_POINTS {
+        stride *= 2;
+    }
+    let mut kept = Vec::with_capacity(1 + schedule.len() * (SAMPLES_PER_STEP / stride));
+    let mut in_step = 0;
+    let mut min_pair = f64::INFINITY;
+    let mut min_wall = f64::INFINITY;
+    let mut min_obstacle = f64::INFINITY;
+    let r = lim.min_distance_mm;
+    let ws = req.workspace;
+    let obstacle_boxes: Vec<(Point, Point)> =
+        req.obstacles.iter().map(|o| bounds(&o.polygon)).collect();
+    let mut order = Vec::with_capacity(robots.len());
+    let mut distance_noted = false;
+    Simulator::new(robots).for_each_sample(start, schedule, SAMPLES_PER_STEP, |sample| {
+        let pos = &sample.positions;
+        // Pairs closer than the smallest distance so far, or than the minimum until a
+        // violation of it is noted.
+        let window = if distance_noted {
+            min_pair
+        } else {
+            min_pair.max(r)
+        };
+        close_pairs(pos, &mut order, window, |i, j, d| {
+            min_pair = min_pair.min(d);
+            if d < r - 1e-9 && !distance_noted {
+                note(
+                    &mut violations,
+                    "distance",
+                    format!(
+                        "robots '{}' and '{}' are {d:.4} mm apart at t = {:.3} s (minimum {r})",
+                        robots[i].name, robots[j].name, sample.t_s
+                    ),
+                );
+                distance_noted = true;
+            }
+            if distance_noted {
+                min_pair
+            } else {
+                min_pair.max(r)
+            }
+        });
+        for (i, &p) in pos.iter().enumerate() {
+            let fp = robots[i].footprint;
+            let body = rectangle(p, fp.length, fp.width, sample.heading_deg);
+            for &c in &body.vertices {
+                let clearance = ws.wall_distance(c);
+                min_wall = min_wall.min(clearance);
+                if clearance < -1e-9 {
+                    note(
+                        &mut violations,
+                        "workspace",
+                        format!(
+                            "robot '{}' leaves the workspace at t = {:.3} s",
+                            robots[i].name, sample.t_s
+                        ),
+                    );
+                }
+            }
+            let body_box = bounds(&body);
+            for (o, &o_box) in req.obstacles.iter().zip(&obstacle_boxes) {
+                // The boxes' distance bounds the polygons' from below: skip what cannot
+                // touch or come closer than the closest so far.
+                let lower = box_distance(body_box, o_box);
+                if lower > 0.0 && lower >= min_obstacle {
+                    continue;
+                }
+                let d = polygon_distance(&body, &o.polygon);
+                min_obstacle = min_obstacle.min(d);
+                if d <= 0.0 {
+                    note(
+                        &mut violations,
+                        "obstacle",
+                        format!(
+                            "robot '{}' touches obstacle '{}' at t = {:.3} s",
+                            robots[i].name, o.name, sample.t_s
+                        ),
+                    );
+                }
+            }
+        }
+        let keep = match sample.step {
+            None => true,
+            Some(_) => {
+                in_step += 1;
+                let k = in_step % stride == 0;
+                if in_step == SAMPLES_PER_STEP {
+                    in_step = 0;
+                }
+                k
+            }
+        };
+        if keep {
+            kept.push(sample.clone());
+        }
+        Ok::<(), SimError>(())
+    })?;
+    // Every step's last sample is kept (the stride divides SAMPLES_PER_STEP).
+    let end = kept.last().expect("the start sample is kept").clone();
     let errors: Vec<f64> = end
         .positions
         .iter()
@@ -144,62 +296,10 @@ pub fn verify(
             .max_by(|a, b| a.1.total_cmp(b.1))
             .expect("robots");
         note(
+            &mut violations,
             "target",
             format!("robot '{}' ends {e:.3e} mm from its target", robots[i].name),
         );
-    }
-    let mut min_pair = f64::INFINITY;
-    let mut min_wall = f64::INFINITY;
-    let mut min_obstacle = f64::INFINITY;
-    let r = lim.min_distance_mm;
-    let ws = req.workspace;
-    for sample in &traj.samples {
-        let pos = &sample.positions;
-        for i in 0..pos.len() {
-            for j in i + 1..pos.len() {
-                let d = (pos[i] - pos[j]).norm();
-                if d < min_pair {
-                    min_pair = d;
-                }
-                if d < r - 1e-9 {
-                    note(
-                        "distance",
-                        format!(
-                            "robots '{}' and '{}' are {d:.4} mm apart at t = {:.3} s (minimum {r})",
-                            robots[i].name, robots[j].name, sample.t_s
-                        ),
-                    );
-                }
-            }
-            let fp = robots[i].footprint;
-            let body = rectangle(pos[i], fp.length, fp.width, sample.heading_deg);
-            for &c in &body.vertices {
-                let clearance = ws.wall_distance(c);
-                min_wall = min_wall.min(clearance);
-                if clearance < -1e-9 {
-                    note(
-                        "workspace",
-                        format!(
-                            "robot '{}' leaves the workspace at t = {:.3} s",
-                            robots[i].name, sample.t_s
-                        ),
-                    );
-                }
-            }
-            for o in req.obstacles {
-                let d = polygon_distance(&body, &o.polygon);
-                min_obstacle = min_obstacle.min(d);
-                if d <= 0.0 {
-                    note(
-                        "obstacle",
-                        format!(
-                            "robot '{}' touches obstacle '{}' at t = {:.3} s",
-                            robots[i].name, o.name, sample.t_s
-                        ),
-                    );
-                }
-            }
-        }
     }
     Ok((
         Verification {
@@ -211,6 +311,6 @@ pub fn verify(
             min_obstacle_clearance_mm: min_obstacle,
             violations,
         },
-        traj,
+        Trajectory { samples: kept },
     ))
 }

@@ -1,9 +1,10 @@
 //! Reading problem and schedule files (TOML), with errors that name the file and the field.
 
 mod problem_file;
+pub mod ranges;
 mod schedule_file;
 
-pub use problem_file::{load_problem, parse_problem};
+pub use problem_file::{load_problem, parse_problem, problem_name_problem, RESERVED_NAMES};
 pub use schedule_file::{load_schedule, parse_schedule, ScheduleFile};
 
 use crate::robot::{Design, Footprint, Robot, DEFAULT_WIDTH_MM};
@@ -14,12 +15,10 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
+pub use ranges::{MAX_ROBOTS, MAX_STEPS};
+
 /// The file format version this build reads.
 pub const FORMAT_VERSION: u32 = 1;
-/// Most robots a problem may ask for.
-pub const MAX_ROBOTS: usize = 10_000;
-/// Most primitives a schedule file may expand to.
-pub const MAX_STEPS: usize = 1_000_000;
 
 /// One thing wrong with one field.
 #[derive(Debug, Clone, PartialEq)]
@@ -150,11 +149,60 @@ fn invalid(file: &Path, field: &str, reason: String) -> InputError {
     }
 }
 
+/// The file's text, refusing files larger than [`ranges::MAX_FILE_BYTES`] before reading them.
 fn read(file: &Path) -> Result<String, InputError> {
-    std::fs::read_to_string(file).map_err(|source| InputError::Io {
+    use std::io::Read;
+    let io = |source| InputError::Io {
         file: file.to_path_buf(),
         source,
+    };
+    let f = std::fs::File::open(file).map_err(io)?;
+    let mut bytes = Vec::new();
+    f.take(ranges::MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > ranges::MAX_FILE_BYTES {
+        return Err(invalid(
+            file,
+            "(file)",
+            format!(
+                "is larger than {} MiB, the most this build reads",
+                ranges::MAX_FILE_BYTES >> 20
+            ),
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("not UTF-8 text ({e})"),
+        ))
     })
+}
+
+/// A number as a message shows it: plain when moderate, in exponent form when tiny or huge.
+pub(crate) fn show(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// Why `name` cannot be a name, if it cannot: blank, too long, or holding control characters.
+pub(crate) fn name_problem(name: &str) -> Option<String> {
+    let chars = name.chars().count();
+    if name.trim().is_empty() {
+        Some("must not be empty".into())
+    } else if chars > ranges::MAX_NAME_CHARS {
+        Some(format!(
+            "is {chars} characters long; names have at most {}",
+            ranges::MAX_NAME_CHARS
+        ))
+    } else if name.chars().any(char::is_control) {
+        Some("must not contain control characters (tabs, newlines, ...)".into())
+    } else {
+        None
+    }
 }
 
 /// Collects field issues while converting raw values.
@@ -181,31 +229,54 @@ impl Checker {
         }
     }
 
-    /// `v` if finite and > 0.
-    pub fn positive(&mut self, field: &str, v: f64) -> Option<f64> {
+    /// `v` if finite and within its plausible range.
+    pub fn within(&mut self, field: &str, v: f64, range: &ranges::Plausible) -> Option<f64> {
         let v = self.finite(field, v)?;
-        if v > 0.0 {
+        if range.contains(v) {
             Some(v)
+        } else if range.min > 0.0 && v <= 0.0 {
+            self.fail(field, format!("must be positive, got {}", show(v)));
+            None
+        } else if range.min == 0.0 && v < 0.0 {
+            self.fail(field, format!("must not be negative, got {}", show(v)));
+            None
         } else {
-            self.fail(field, format!("must be positive, got {v}"));
+            self.fail(
+                field,
+                format!(
+                    "{} {unit} is outside the plausible range of {what}, {} to {} {unit}",
+                    show(v),
+                    show(range.min),
+                    show(range.max),
+                    unit = range.unit,
+                    what = range.what
+                ),
+            );
             None
         }
     }
 
-    /// `v` if finite and >= 0.
-    pub fn non_negative(&mut self, field: &str, v: f64) -> Option<f64> {
-        let v = self.finite(field, v)?;
-        if v >= 0.0 {
-            Some(v)
-        } else {
-            self.fail(field, format!("must not be negative, got {v}"));
-            None
-        }
-    }
-
+    /// A point whose coordinates are finite and within [`ranges::COORDINATE_MM`].
     pub fn point(&mut self, field: &str, p: [f64; 2]) -> Option<Point> {
         match (p[0].is_finite(), p[1].is_finite()) {
-            (true, true) => Some(Point::new(p[0], p[1])),
+            (true, true) => {
+                let r = ranges::COORDINATE_MM;
+                if r.contains(p[0]) && r.contains(p[1]) {
+                    Some(Point::new(p[0], p[1]))
+                } else {
+                    self.fail(
+                        field,
+                        format!(
+                            "[{}, {}] lies outside the plausible range of coordinates, {} to {} mm",
+                            show(p[0]),
+                            show(p[1]),
+                            show(r.min),
+                            show(r.max)
+                        ),
+                    );
+                    None
+                }
+            }
             _ => {
                 self.fail(
                     field,
@@ -213,6 +284,17 @@ impl Checker {
                 );
                 None
             }
+        }
+    }
+
+    /// Refuse a name that is blank, too long or holds control characters.
+    pub fn name(&mut self, field: &str, name: &str) -> bool {
+        match name_problem(name) {
+            Some(why) => {
+                self.fail(field, why);
+                false
+            }
+            None => true,
         }
     }
 
@@ -287,14 +369,29 @@ impl RobotBody<'_> {
             );
             return None;
         }
+        if values.len() > ranges::MAX_PIVOT_MODES {
+            check.fail(
+                format!("{field}.pivot_separation_mm"),
+                format!(
+                    "gives {} pivot modes; a robot has at most {}",
+                    values.len(),
+                    ranges::MAX_PIVOT_MODES
+                ),
+            );
+            return None;
+        }
         let mut seps = Vec::with_capacity(values.len());
         for v in values {
-            seps.push(check.positive(&format!("{field}.pivot_separation_mm"), v));
+            seps.push(check.within(
+                &format!("{field}.pivot_separation_mm"),
+                v,
+                &ranges::ROBOT_LENGTH_MM,
+            ));
         }
         let seps: Option<Vec<f64>> = seps.into_iter().collect();
         let seps = seps?;
         let mut opt = |key: &str, v: Option<f64>, default: f64| match v {
-            Some(v) => check.positive(&format!("{field}.{key}"), v),
+            Some(v) => check.within(&format!("{field}.{key}"), v, &ranges::ROBOT_LENGTH_MM),
             None => Some(default),
         };
         let tumble = opt(

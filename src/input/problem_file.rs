@@ -1,6 +1,7 @@
 //! The problem file format (see problems/README.md).
 
-use super::{deserialize, read, Checker, InputError, OneOrMany, RawRobot, RobotBody, MAX_ROBOTS};
+use super::ranges::{self, MAX_ROBOTS};
+use super::{deserialize, read, Checker, InputError, OneOrMany, RawRobot, RobotBody};
 use crate::geometry::Polygon;
 use crate::problem::{
     Assignment, CoilPair, CoilSystem, Interval, InventoryItem, Limits, Obstacle, Pattern, Problem,
@@ -190,16 +191,45 @@ pub fn parse_problem(file: &Path, text: &str) -> Result<Problem, InputError> {
 fn convert(check: &mut Checker, raw: RawProblem, stem: String) -> Option<Problem> {
     let workspace = Workspace {
         width: check
-            .positive("workspace.width_mm", raw.workspace.width_mm)
+            .within(
+                "workspace.width_mm",
+                raw.workspace.width_mm,
+                &ranges::WORKSPACE_MM,
+            )
             .unwrap_or(f64::NAN),
         height: check
-            .positive("workspace.height_mm", raw.workspace.height_mm)
+            .within(
+                "workspace.height_mm",
+                raw.workspace.height_mm,
+                &ranges::WORKSPACE_MM,
+            )
             .unwrap_or(f64::NAN),
     };
+    let (name, origin) = match raw.name {
+        Some(n) => (n, "name"),
+        None => (stem, "name (from the file's stem)"),
+    };
+    if let Some(why) = problem_name_problem(&name) {
+        check.fail(origin, why);
+    }
+    let chars = raw.description.chars().count();
+    if chars > ranges::MAX_DESCRIPTION_CHARS {
+        check.fail(
+            "description",
+            format!(
+                "is {chars} characters long; at most {} are read",
+                ranges::MAX_DESCRIPTION_CHARS
+            ),
+        );
+    }
     let obstacles = obstacles(check, &raw.obstacle, &workspace);
     let (slots, inventory) = swarm(check, &raw.swarm);
     let heading_deg = check
-        .finite("swarm.heading_deg", raw.swarm.heading_deg)
+        .within(
+            "swarm.heading_deg",
+            raw.swarm.heading_deg,
+            &ranges::ANGLE_DEG,
+        )
         .unwrap_or(0.0);
     let limits = limits(check, &raw.limits);
     let coils = coils(check, &raw.coils);
@@ -288,7 +318,7 @@ fn convert(check: &mut Checker, raw: RawProblem, stem: String) -> Option<Problem
         }
     }
     Some(Problem {
-        name: raw.name.unwrap_or(stem),
+        name,
         description: raw.description,
         planner: raw.planner,
         workspace,
@@ -384,9 +414,7 @@ fn swarm(check: &mut Checker, raw: &RawSwarm) -> (Vec<RobotSlot>, Vec<InventoryI
     let mut names = HashSet::new();
     for (i, r) in raw.robot.iter().enumerate() {
         let field = format!("swarm.robot[{i}]");
-        if r.name.trim().is_empty() {
-            check.fail(format!("{field}.name"), "must not be empty");
-        } else if !names.insert(r.name.clone()) {
+        if check.name(&format!("{field}.name"), &r.name) && !names.insert(r.name.clone()) {
             check.fail(
                 format!("{field}.name"),
                 format!("duplicate robot name '{}'", r.name),
@@ -463,18 +491,17 @@ fn swarm(check: &mut Checker, raw: &RawSwarm) -> (Vec<RobotSlot>, Vec<InventoryI
     (slots, inventory)
 }
 
-fn range(check: &mut Checker, field: &str, raw: &RawRange, positive: bool) -> Option<Interval> {
+fn range(
+    check: &mut Checker,
+    field: &str,
+    raw: &RawRange,
+    plausible: &ranges::Plausible,
+) -> Option<Interval> {
     let (min, max) = match *raw {
         RawRange::Fixed(v) => (v, v),
         RawRange::Free { min, max } => (min, max),
     };
-    let check_one = |c: &mut Checker, v| {
-        if positive {
-            c.positive(field, v)
-        } else {
-            c.finite(field, v)
-        }
-    };
+    let check_one = |c: &mut Checker, v| c.within(field, v, plausible);
     let (min, max) = (check_one(check, min)?, check_one(check, max)?);
     if min > max {
         check.fail(field, format!("min {min} is larger than max {max}"));
@@ -517,7 +544,12 @@ fn targets(check: &mut Checker, raw: &RawTargets, robots: usize) -> Option<Targe
             Targets::Points(pts)
         }
         (None, Some(p)) => {
-            let radius = range(check, "targets.pattern.radius_mm", &p.radius_mm, true);
+            let radius = range(
+                check,
+                "targets.pattern.radius_mm",
+                &p.radius_mm,
+                &ranges::PATTERN_RADIUS_MM,
+            );
             let centre = match &p.centre_mm {
                 None => Some(Region2 {
                     x: Interval {
@@ -540,7 +572,7 @@ fn targets(check: &mut Checker, raw: &RawTargets, robots: usize) -> Option<Targe
                             min: min[0],
                             max: max[0],
                         },
-                        false,
+                        &ranges::COORDINATE_MM,
                     );
                     let y = range(
                         check,
@@ -549,14 +581,14 @@ fn targets(check: &mut Checker, raw: &RawTargets, robots: usize) -> Option<Targe
                             min: min[1],
                             max: max[1],
                         },
-                        false,
+                        &ranges::COORDINATE_MM,
                     );
                     x.zip(y).map(|(x, y)| Region2 { x, y })
                 }
             };
             let rotation = match &p.rotation_deg {
                 None => Some(Interval::fixed(0.0)),
-                Some(r) => range(check, "targets.pattern.rotation_deg", r, false),
+                Some(r) => range(check, "targets.pattern.rotation_deg", r, &ranges::ANGLE_DEG),
             };
             Targets::Pattern(Pattern {
                 shape: p.shape,
@@ -622,11 +654,33 @@ fn start_region(check: &mut Checker, raw: &RawStartRegion) -> Option<StartRegion
 
 fn obstacles(check: &mut Checker, raw: &[RawObstacle], workspace: &Workspace) -> Vec<Obstacle> {
     let mut out = Vec::new();
+    if raw.len() > ranges::MAX_OBSTACLES {
+        check.fail(
+            "obstacle",
+            format!(
+                "{} obstacles; a problem has at most {}",
+                raw.len(),
+                ranges::MAX_OBSTACLES
+            ),
+        );
+        return out;
+    }
+    let vertices: usize = raw.iter().map(|o| o.vertices_mm.len()).sum();
+    if vertices > ranges::MAX_OBSTACLE_VERTICES {
+        check.fail(
+            "obstacle",
+            format!(
+                "{vertices} vertices in all; a problem's obstacles have at most {}",
+                ranges::MAX_OBSTACLE_VERTICES
+            ),
+        );
+        return out;
+    }
     let mut names = HashSet::new();
     for (i, o) in raw.iter().enumerate() {
         let field = format!("obstacle[{i}]");
         let name = o.name.clone().unwrap_or_else(|| format!("obstacle {i}"));
-        if !names.insert(name.clone()) {
+        if check.name(&format!("{field}.name"), &name) && !names.insert(name.clone()) {
             check.fail(
                 format!("{field}.name"),
                 format!("duplicate obstacle name '{name}'"),
@@ -702,49 +756,64 @@ fn bounding_box(points: &[Point]) -> (Point, Point) {
 
 fn limits(check: &mut Checker, raw: &RawLimits) -> Option<Limits> {
     let d = Limits::default();
-    let mut get = |key: &str, v: Option<f64>, default: f64, positive: bool| -> Option<f64> {
-        let field = format!("limits.{key}");
+    // Sweeps of 180 degrees and more, and lifts of 90 and more, are not motions at all: say so
+    // before the plausible range does.
+    let at_most = |check: &mut Checker, key: &str, v: Option<f64>, bound: f64| match v {
+        Some(v) if v >= bound => {
+            check.fail(
+                format!("limits.{key}"),
+                format!("must be below {bound}, got {v}"),
+            );
+            false
+        }
+        _ => true,
+    };
+    let sweep_ok = at_most(check, "sweep_max_deg", raw.sweep_max_deg, 180.0)
+        & at_most(check, "sweep_min_deg", raw.sweep_min_deg, 180.0);
+    let lift_ok = at_most(check, "lift_elevation_deg", raw.lift_elevation_deg, 90.0);
+    let mut get = |key: &str, v: Option<f64>, default: f64, range: &ranges::Plausible| {
         match v {
             None => Some(default),
-            Some(v) if positive => check.positive(&field, v),
-            Some(v) => check.non_negative(&field, v),
+            Some(v) => check.within(&format!("limits.{key}"), v, range),
         }
     };
-    let sweep_min_deg = get("sweep_min_deg", raw.sweep_min_deg, d.sweep_min_deg, true);
-    let sweep_max_deg = get("sweep_max_deg", raw.sweep_max_deg, d.sweep_max_deg, true);
-    let step_rate_hz = get("step_rate_hz", raw.step_rate_hz, d.step_rate_hz, true);
-    let field_mt = get("field_mT", raw.field_mt, d.field_mt, true);
-    let lift = get(
-        "lift_elevation_deg",
-        raw.lift_elevation_deg,
-        d.lift_elevation_deg,
-        true,
+    let sweep = &ranges::SWEEP_LIMIT_DEG;
+    let (sweep_min_deg, sweep_max_deg) = if sweep_ok {
+        (
+            get("sweep_min_deg", raw.sweep_min_deg, d.sweep_min_deg, sweep),
+            get("sweep_max_deg", raw.sweep_max_deg, d.sweep_max_deg, sweep),
+        )
+    } else {
+        (None, None)
+    };
+    let step_rate_hz = get(
+        "step_rate_hz",
+        raw.step_rate_hz,
+        d.step_rate_hz,
+        &ranges::STEP_RATE_HZ,
     );
+    let field_mt = get("field_mT", raw.field_mt, d.field_mt, &ranges::FIELD_MT);
+    let lift = if lift_ok {
+        get(
+            "lift_elevation_deg",
+            raw.lift_elevation_deg,
+            d.lift_elevation_deg,
+            &ranges::LIFT_ELEVATION_DEG,
+        )
+    } else {
+        None
+    };
     let min_distance = get(
         "min_distance_mm",
         raw.min_distance_mm,
         d.min_distance_mm,
-        false,
+        &ranges::MIN_DISTANCE_MM,
     );
     if let (Some(lo), Some(hi)) = (sweep_min_deg, sweep_max_deg) {
         if lo > hi {
             check.fail(
                 "limits.sweep_min_deg",
                 format!("{lo} is larger than limits.sweep_max_deg {hi}"),
-            );
-        }
-        if hi >= 180.0 {
-            check.fail(
-                "limits.sweep_max_deg",
-                format!("must be below 180, got {hi}"),
-            );
-        }
-    }
-    if let Some(g) = lift {
-        if g >= 90.0 {
-            check.fail(
-                "limits.lift_elevation_deg",
-                format!("must be below 90, got {g}"),
             );
         }
     }
@@ -770,7 +839,7 @@ fn coils(check: &mut Checker, raw: &RawCoils) -> Option<CoilSystem> {
     }
     let base = CoilSystem::paper();
     let current_limit_a = match raw.current_limit_a {
-        Some(v) => check.positive("coils.current_limit_A", v),
+        Some(v) => check.within("coils.current_limit_A", v, &ranges::CURRENT_A),
         None => Some(base.current_limit_a),
     };
     let limit = current_limit_a.unwrap_or(base.current_limit_a);
@@ -787,7 +856,7 @@ fn coils(check: &mut Checker, raw: &RawCoils) -> Option<CoilSystem> {
         let default = axes[k];
         let pair = pair.as_ref();
         let mut get = |key: &str, v: Option<f64>, default: f64| match v {
-            Some(v) => check.positive(&format!("coils.{name}.{key}"), v),
+            Some(v) => check.within(&format!("coils.{name}.{key}"), v, &ranges::COIL_MM),
             None => Some(default),
         };
         let radius_mm = get(
@@ -805,7 +874,7 @@ fn coils(check: &mut Checker, raw: &RawCoils) -> Option<CoilSystem> {
             continue;
         };
         let turns = match pair.and_then(|p| p.turns) {
-            Some(t) => check.positive(&format!("coils.{name}.turns"), t),
+            Some(t) => check.within(&format!("coils.{name}.turns"), t, &ranges::COIL_TURNS),
             None => Some(CoilPair::turns_for(radius_mm, separation_mm, 10.0, limit)),
         };
         let Some(turns) = turns else {
@@ -831,4 +900,32 @@ fn coils(check: &mut Checker, raw: &RawCoils) -> Option<CoilSystem> {
         axes,
         current_limit_a,
     })
+}
+
+/// Names that would collide with what a batch writes beside the problems' folders.
+pub const RESERVED_NAMES: [&str; 1] = ["summary.csv"];
+
+/// Why `name` cannot name a problem, if it cannot. A problem's name becomes its output folder,
+/// so beyond the rules for every name it must be one plain path component: no `/` or `\`, not
+/// `.` or `..`, no leading or trailing spaces, not a name the batch writes itself.
+pub fn problem_name_problem(name: &str) -> Option<String> {
+    if let Some(why) = super::name_problem(name) {
+        return Some(why);
+    }
+    if name.contains(['/', '\\']) {
+        Some(format!(
+            "'{name}' holds a path separator; a problem's name is its output folder's name"
+        ))
+    } else if name == "." || name == ".." {
+        Some(format!("'{name}' cannot name an output folder"))
+    } else if name.trim() != name {
+        Some(format!("'{name}' starts or ends with white space"))
+    } else if RESERVED_NAMES
+        .iter()
+        .any(|r| r.eq_ignore_ascii_case(name))
+    {
+        Some(format!("'{name}' is the name of a file the batch writes"))
+    } else {
+        None
+    }
 }

@@ -1,6 +1,7 @@
 //! The schedule file format read by `magswarm simulate` (see problems/README.md).
 
-use super::{deserialize, read, Checker, InputError, RawRobot, RobotBody, MAX_STEPS};
+use super::ranges::{self, MAX_ROBOTS, MAX_ROBOT_STEPS, MAX_STEPS};
+use super::{deserialize, read, Checker, InputError, RawRobot, RobotBody};
 use crate::motion::{PivotEnd, Primitive, Schedule, TumbleSense};
 use crate::robot::{Design, Robot};
 use crate::sim::{Point, SwarmState};
@@ -58,23 +59,31 @@ pub fn parse_schedule(file: &Path, text: &str) -> Result<ScheduleFile, InputErro
 }
 
 fn convert(check: &mut Checker, raw: RawSchedule) -> Option<ScheduleFile> {
-    let heading_deg = check.finite("heading_deg", raw.heading_deg);
+    let heading_deg = check.within("heading_deg", raw.heading_deg, &ranges::ANGLE_DEG);
     let rate = match raw.step_rate_hz {
-        Some(r) => check.positive("step_rate_hz", r),
+        Some(r) => check.within("step_rate_hz", r, &ranges::STEP_RATE_HZ),
         None => Some(2.0),
     };
     let design = raw.design.unwrap_or(Design::Secondary);
     if raw.robot.is_empty() {
         check.fail("robot", "has no robots: give [[robot]] entries");
     }
+    if raw.robot.len() > MAX_ROBOTS {
+        check.fail(
+            "robot",
+            format!(
+                "{} robots; a schedule file has at most {MAX_ROBOTS}",
+                raw.robot.len()
+            ),
+        );
+        return None;
+    }
     let mut names = HashSet::new();
     let mut robots = Vec::new();
     let mut positions = Vec::new();
     for (i, r) in raw.robot.iter().enumerate() {
         let field = format!("robot[{i}]");
-        if r.name.trim().is_empty() {
-            check.fail(format!("{field}.name"), "must not be empty");
-        } else if !names.insert(r.name.clone()) {
+        if check.name(&format!("{field}.name"), &r.name) && !names.insert(r.name.clone()) {
             check.fail(
                 format!("{field}.name"),
                 format!("duplicate robot name '{}'", r.name),
@@ -116,15 +125,31 @@ fn convert(check: &mut Checker, raw: RawSchedule) -> Option<ScheduleFile> {
         .min()
         .unwrap_or(1);
     let default_duration = 1.0 / rate.unwrap_or(2.0);
+    // Expanded primitives: no more than MAX_STEPS, nor MAX_ROBOT_STEPS robot-steps.
+    let cap = MAX_STEPS.min(MAX_ROBOT_STEPS / raw.robot.len().max(1));
+    let mut expanded = 0usize;
+    for (i, s) in raw.step.iter().enumerate() {
+        let count = if s.walk.is_some() {
+            s.steps.unwrap_or(0)
+        } else {
+            1
+        };
+        expanded = expanded.saturating_add(count);
+        if expanded > cap {
+            let why = if cap < MAX_STEPS {
+                format!(
+                    "the schedule expands to more than {cap} primitives, the most for {} robots ({MAX_ROBOT_STEPS} robot-steps)",
+                    raw.robot.len()
+                )
+            } else {
+                format!("the schedule expands to more than {MAX_STEPS} primitives")
+            };
+            check.fail(format!("step[{i}]"), why);
+            return None;
+        }
+    }
     let mut schedule = Schedule::new();
     for (i, s) in raw.step.iter().enumerate() {
-        if schedule.len() > MAX_STEPS {
-            check.fail(
-                format!("step[{i}]"),
-                format!("the schedule holds more than {MAX_STEPS} steps"),
-            );
-            break;
-        }
         step(
             check,
             &format!("step[{i}]"),
@@ -163,7 +188,7 @@ fn step(
         return;
     }
     let duration = match s.duration_s {
-        Some(d) => check.positive(&format!("{field}.duration_s"), d),
+        Some(d) => check.within(&format!("{field}.duration_s"), d, &ranges::STEP_DURATION_S),
         None => Some(default_duration),
     };
     let mode = s.mode.unwrap_or(0);
@@ -183,7 +208,7 @@ fn step(
     };
     if let Some(end) = s.pivot.or(s.walk) {
         let sweep = match s.sweep_deg {
-            Some(v) => check.finite(&format!("{field}.sweep_deg"), v),
+            Some(v) => check.within(&format!("{field}.sweep_deg"), v, &ranges::SWEEP_DEG),
             None => {
                 check.fail(
                     format!("{field}.sweep_deg"),
@@ -242,7 +267,8 @@ fn step(
             _ => {}
         }
     } else if let Some(angle) = s.turn_deg {
-        if let (Some(a), Some(d)) = (check.finite(&format!("{field}.turn_deg"), angle), duration) {
+        let angle = check.within(&format!("{field}.turn_deg"), angle, &ranges::ANGLE_DEG);
+        if let (Some(a), Some(d)) = (angle, duration) {
             out.push(Primitive::Turn { angle_deg: a }, d);
         }
     }

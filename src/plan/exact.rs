@@ -11,13 +11,17 @@ use super::{Candidate, PlanError, Planner};
 #[derive(Debug, Clone)]
 pub struct Exact {
     /// Most discrete choices enumerated; beyond it the best found is returned, marked as cut.
+    /// Default 50,000.
     pub max_choices: usize,
+    /// Largest swarm enumerated; larger problems are reported `too large`. Default 12.
+    pub max_robots: usize,
 }
 
 impl Default for Exact {
     fn default() -> Self {
         Exact {
             max_choices: 50_000,
+            max_robots: 12,
         }
     }
 }
@@ -142,6 +146,13 @@ impl Planner for Exact {
     }
 
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
+        if inst.n() > self.max_robots {
+            return Err(PlanError::TooLarge(format!(
+                "too large for exact (n = {}, limit {})",
+                inst.n(),
+                self.max_robots
+            )));
+        }
         if open_slots(inst).len() > inst.kinds.iter().map(|k| k.count).sum::<usize>() {
             return Err(PlanError::Infeasible(
                 "more robots need a pivot separation than the inventory holds".into(),

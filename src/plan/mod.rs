@@ -48,6 +48,8 @@ pub enum PlanError {
     Infeasible(String),
     /// The planner gave up (solver trouble, budget).
     Failed(String),
+    /// The problem is larger than this planner takes (the reason gives its size and limit).
+    TooLarge(String),
 }
 
 impl From<continuous::ContinuousFailure> for PlanError {
@@ -64,6 +66,10 @@ pub trait Planner: Sync {
     fn name(&self) -> &'static str;
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError>;
 }
+
+/// Most robot-steps (robots x primitives) of a plan that is verified and exported; larger plans
+/// are reported `too large` (their trajectory alone would not fit in memory).
+pub const MAX_PLAN_ROBOT_STEPS: usize = 10_000_000;
 
 /// The planners by name.
 pub const PLANNERS: [&str; 4] = ["leader", "relaxed", "exact", "maneuver"];
@@ -92,6 +98,8 @@ pub enum Status {
     FailedVerification,
     /// The planner gave up.
     Failed,
+    /// The problem (or its plan) is larger than the planner or the pipeline takes.
+    TooLarge,
 }
 
 impl Status {
@@ -102,6 +110,7 @@ impl Status {
             Status::Infeasible => "infeasible",
             Status::FailedVerification => "failed verification",
             Status::Failed => "failed",
+            Status::TooLarge => "too large",
         }
     }
 }
@@ -191,6 +200,16 @@ impl Report {
         }
     }
 
+    /// The report of a planner (or of the step synthesis) that made no plan.
+    fn failed(problem: &str, planner: &str, e: PlanError, solve_ms: f64) -> Report {
+        let (status, why) = match e {
+            PlanError::Infeasible(why) => (Status::Infeasible, why),
+            PlanError::Failed(why) => (Status::Failed, why),
+            PlanError::TooLarge(why) => (Status::TooLarge, why),
+        };
+        Report::without_plan(problem, planner, status, why, solve_ms)
+    }
+
     /// (pivot steps, tumbles, turns).
     pub fn counts(&self) -> (usize, usize, usize) {
         self.plan
@@ -209,7 +228,7 @@ impl Report {
 
 /// Turn a candidate into whole steps, leg by leg: pivot walks around the forbidden discs of
 /// robot pairs, tumbles split over at most two headings.
-pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, String> {
+pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, PlanError> {
     let robots = &cand.choice.robots;
     let cont = &cand.continuous;
     let seps: Vec<f64> = robots.iter().map(|r| r.primary_separation()).collect();
@@ -263,12 +282,11 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, String> {
             );
             let origin = builder.a;
             let ways = path::waypoints(a_target - origin, &discs).ok_or_else(|| {
-                "no pivot walk keeps the minimum distance between robots (a station lies too close)".to_string()
+                PlanError::Failed("no pivot walk keeps the minimum distance between robots (a station lies too close)".to_string())
             })?;
             for &w in &ways {
                 builder
-                    .pivot_leg(origin + w - builder.a, false)
-                    .map_err(|e| e.0)?;
+                    .pivot_leg(origin + w - builder.a, false)?;
                 a_waypoints.push(origin + w);
             }
         } else {
@@ -286,8 +304,7 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, String> {
             for (j, &w) in ways.iter().enumerate() {
                 let last = j + 1 == ways.len();
                 builder
-                    .tumble_leg(origin + w - builder.b, false, carry || !last)
-                    .map_err(|e| e.0)?;
+                    .tumble_leg(origin + w - builder.b, false, carry || !last)?;
             }
         }
     }
@@ -369,12 +386,7 @@ fn solve_with_room(problem: &Problem, planner: &dyn Planner, tumble_room: f64) -
     }
     let cand = match planner.plan(&inst) {
         Ok(c) => c,
-        Err(PlanError::Infeasible(why)) => {
-            return Report::without_plan(&problem.name, name, Status::Infeasible, why, ms(&clock))
-        }
-        Err(PlanError::Failed(why)) => {
-            return Report::without_plan(&problem.name, name, Status::Failed, why, ms(&clock))
-        }
+        Err(e) => return Report::failed(&problem.name, name, e, ms(&clock)),
     };
     // The planner's choice and its runners-up: each in whole steps and verified; the best
     // verified plan wins (step rounding and turns can reorder them).
@@ -426,10 +438,22 @@ fn whole_steps(
 ) -> Report {
     let plan = match build_plan(inst, cand) {
         Ok(p) => p,
-        Err(why) => {
-            return Report::without_plan(&problem.name, name, Status::Infeasible, why, solve_ms)
-        }
+        Err(e) => return Report::failed(&problem.name, name, e, solve_ms),
     };
+    let robot_steps = plan.robots.len().saturating_mul(plan.schedule.len());
+    if robot_steps > MAX_PLAN_ROBOT_STEPS {
+        return Report::without_plan(
+            &problem.name,
+            name,
+            Status::TooLarge,
+            format!(
+                "the plan has {} steps for {} robots ({robot_steps} robot-steps), more than the {MAX_PLAN_ROBOT_STEPS} verified and exported",
+                plan.schedule.len(),
+                plan.robots.len()
+            ),
+            solve_ms,
+        );
+    }
     let planned_error = cand
         .continuous
         .errors

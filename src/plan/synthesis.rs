@@ -48,9 +48,27 @@ pub struct Builder<'a> {
 
 /// Why a displacement could not be turned into steps.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SynthesisError(pub String);
+pub enum SynthesisError {
+    /// The leg would take the plan past [`MAX_PLAN_STEPS`].
+    TooManySteps(String),
+    /// No sequence of primitives within the limits makes the motion.
+    NoSequence(String),
+}
+
+impl From<SynthesisError> for super::PlanError {
+    fn from(e: SynthesisError) -> Self {
+        match e {
+            SynthesisError::TooManySteps(why) => super::PlanError::TooLarge(why),
+            SynthesisError::NoSequence(why) => super::PlanError::Failed(why),
+        }
+    }
+}
 
 const EPS: f64 = 1e-12;
+
+/// Most primitives a synthesised plan may hold; a leg that would need more is refused before
+/// any step is made.
+pub const MAX_PLAN_STEPS: usize = 1_000_000;
 
 impl<'a> Builder<'a> {
     pub fn new(
@@ -92,12 +110,22 @@ impl<'a> Builder<'a> {
             return Ok(());
         }
         let pieces = turn_gadget_pieces(delta, self.inst.limits.sweep_min_deg, self.inst.limits.sweep_max_deg)
-            .ok_or_else(|| SynthesisError(format!("no pivot-step sequence turns the heading by {delta:.3} deg within the sweep limits")))?;
+            .ok_or_else(|| SynthesisError::NoSequence(format!("no pivot-step sequence turns the heading by {delta:.3} deg within the sweep limits")))?;
         for piece in pieces {
             let (a, b) = gadget_angles(piece);
             for (end, sweep) in [(PivotEnd::S, a), (PivotEnd::N, b), (PivotEnd::S, a)] {
                 self.push_pivot(end, sweep);
             }
+        }
+        Ok(())
+    }
+
+    /// Refuse `more` primitives when they would take the plan past [`MAX_PLAN_STEPS`].
+    fn room_for(&self, more: f64, what: &str) -> Result<(), SynthesisError> {
+        if more.is_nan() || self.schedule.len() as f64 + more > MAX_PLAN_STEPS as f64 {
+            return Err(SynthesisError::TooManySteps(format!(
+                "{what} needs {more:.3e} steps, which would take the plan past {MAX_PLAN_STEPS} steps"
+            )));
         }
         Ok(())
     }
@@ -128,6 +156,7 @@ impl<'a> Builder<'a> {
                 tx.total_cmp(&ty)
             })
             .expect("four variants");
+        self.room_for(m as f64, "a pivot walk")?;
         self.turn_to(base - offset)?;
         let (mut e, mut sweep) = (end, sign * theta);
         for _ in 0..m {
@@ -139,6 +168,7 @@ impl<'a> Builder<'a> {
     }
 
     fn tumble_group(&mut self, dir: Point, m: usize) -> Result<(), SynthesisError> {
+        self.room_for(m as f64, "a tumble run")?;
         let base = angle_of(dir);
         // Heading along dir: T(+1), T(-1), ...; heading against dir: T(-1), T(+1), ...
         let forward = wrap_deg(base - self.heading).abs() <= 90.0;
@@ -275,6 +305,7 @@ impl<'a> Builder<'a> {
             Self::sin_half(lim.sweep_min_deg),
             Self::sin_half(lim.sweep_max_deg),
         );
+        self.room_for((len / smax).ceil(), "a pivot leg")?;
         let m = ((len / smax) - 1e-9).ceil().max(1.0) as usize;
         let c = len / m as f64;
         if c >= smin - 1e-15 {
@@ -318,6 +349,7 @@ impl<'a> Builder<'a> {
         if len < 1e-13 || (skippable && len < 1e-6) {
             return Ok(());
         }
+        self.room_for(len.ceil() + 1.0, "a tumble leg")?;
         let whole = len.round();
         if whole >= 1.0 && (len - whole).abs() < 1e-9 {
             return self.tumble_group(d / len, whole as usize);

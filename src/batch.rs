@@ -1,0 +1,352 @@
+//! Batches: the problem files of a command line, solved by one or more planners in parallel,
+//! each plan verified and exported to its own folder, and one `summary.csv`.
+//!
+//! Nothing a file says chooses a path outside the output folder: a problem's name becomes its
+//! folder only once it is one plain path component ([`crate::input::problem_name_problem`]),
+//! and names must differ ignoring case within a batch. A planner that panics fails its own row;
+//! the batch goes on.
+
+use crate::export::{self, ExportError, SummaryRow};
+use crate::problem::Problem;
+use crate::{input, plan, report};
+use std::collections::HashMap;
+use std::path::{Component, Path, PathBuf};
+use thiserror::Error;
+
+/// Why a batch could not run at all.
+#[derive(Debug, Error)]
+pub enum BatchError {
+    /// A folder could not be listed.
+    #[error("{}: cannot list: {source}", path.display())]
+    List {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// The output folder is not a folder.
+    #[error("--out {}: {why}", path.display())]
+    OutputFolder { path: PathBuf, why: String },
+    /// A planner name no planner has.
+    #[error("unknown planner '{0}' (known: {known})", known = plan::PLANNERS.join(", "))]
+    UnknownPlanner(String),
+    /// The thread pool could not be built.
+    #[error("--jobs: {0}")]
+    Jobs(String),
+    /// `summary.csv` could not be written.
+    #[error("{0}")]
+    Summary(#[from] ExportError),
+}
+
+/// The files a command line names: a file is taken whatever its name (it was asked for); a
+/// folder is searched recursively for `*.toml` files, in sorted order.
+pub fn collect(paths: &[PathBuf]) -> Result<Vec<PathBuf>, BatchError> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            scan(p, &mut out)?;
+        } else {
+            out.push(p.clone());
+        }
+    }
+    Ok(out)
+}
+
+fn scan(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), BatchError> {
+    let list = |source| BatchError::List {
+        path: dir.to_path_buf(),
+        source,
+    };
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(list)?
+        .map(|e| e.map(|e| e.path()))
+        .collect::<Result<_, _>>()
+        .map_err(list)?;
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            scan(&p, out)?;
+        } else if p.extension().is_some_and(|e| e == "toml") {
+            out.push(p);
+        }
+    }
+    Ok(())
+}
+
+/// Whether `path` is a schedule file by its name (`*.schedule.toml`).
+pub fn is_schedule(path: &Path) -> bool {
+    path.to_string_lossy().ends_with(".schedule.toml")
+}
+
+/// What one (problem, planner) job gave.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    pub row: SummaryRow,
+    /// The readable report.
+    pub text: String,
+    /// Verified (solved or approximate) and, with an output folder, exported.
+    pub solved: bool,
+    /// Why the plan's files could not be written, if they could not.
+    pub export_error: Option<String>,
+}
+
+/// Everything a batch did, in file order, then planner order.
+#[derive(Debug, Clone)]
+pub struct Batch {
+    pub outcomes: Vec<Outcome>,
+    /// Where `summary.csv` was written, with an output folder.
+    pub summary: Option<PathBuf>,
+}
+
+impl Batch {
+    pub fn unsolved(&self) -> usize {
+        self.outcomes.iter().filter(|o| !o.solved).count()
+    }
+
+    pub fn export_failures(&self) -> usize {
+        self.outcomes
+            .iter()
+            .filter(|o| o.export_error.is_some())
+            .count()
+    }
+}
+
+/// Finds a planner by name.
+pub type Lookup = fn(&str) -> Option<Box<dyn plan::Planner>>;
+
+/// How a batch runs.
+#[derive(Clone)]
+pub struct Settings {
+    /// Planner names; empty: each file's own `planner`, else `relaxed`.
+    pub planners: Vec<String>,
+    /// Output folder for `<problem>/<planner>/` and `summary.csv`; none: nothing is written.
+    pub out: Option<PathBuf>,
+    /// Threads (0, the default: all cores).
+    pub jobs: usize,
+    /// Where planner names are looked up; default [`plan::planner`].
+    pub lookup: Lookup,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            planners: Vec::new(),
+            out: None,
+            jobs: 0,
+            lookup: plan::planner,
+        }
+    }
+}
+
+/// The planner a file asks for when the command line names none.
+pub const DEFAULT_PLANNER: &str = "relaxed";
+
+/// A problem file read, and the folder name it gets in this batch.
+enum Entry {
+    Ready(Box<Problem>),
+    Refused(String, String),
+}
+
+/// Read `files` (schedule files are left out), name their folders, solve every (problem,
+/// planner) pair in parallel, export each and write `summary.csv`. `progress` is called once
+/// per finished job.
+pub fn solve(
+    files: &[PathBuf],
+    settings: &Settings,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Batch, BatchError> {
+    use rayon::prelude::*;
+    if let Some(name) = settings
+        .planners
+        .iter()
+        .find(|n| (settings.lookup)(n).is_none())
+    {
+        return Err(BatchError::UnknownPlanner(name.clone()));
+    }
+    if let Some(dir) = &settings.out {
+        if dir.exists() && !dir.is_dir() {
+            return Err(BatchError::OutputFolder {
+                path: dir.clone(),
+                why: "is a file, not a folder".into(),
+            });
+        }
+    }
+    let files: Vec<&PathBuf> = files.iter().filter(|f| !is_schedule(f)).collect();
+    let entries = name_folders(&files);
+    let jobs: Vec<(usize, Option<String>)> = (0..entries.len())
+        .flat_map(|k| {
+            if settings.planners.is_empty() {
+                vec![(k, None)]
+            } else {
+                settings
+                    .planners
+                    .iter()
+                    .map(|p| (k, Some(p.clone())))
+                    .collect()
+            }
+        })
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(settings.jobs)
+        .build()
+        .map_err(|e| BatchError::Jobs(e.to_string()))?;
+    let outcomes: Vec<Outcome> = pool.install(|| {
+        jobs.par_iter()
+            .map(|(k, planner)| {
+                let outcome = run_job(&entries[*k], planner.as_deref(), settings);
+                progress();
+                outcome
+            })
+            .collect()
+    });
+    let summary = match &settings.out {
+        Some(dir) => {
+            let rows: Vec<SummaryRow> = outcomes.iter().map(|o| o.row.clone()).collect();
+            let path = dir.join("summary.csv");
+            export::write_csv_file(&path, |w| export::write_summary_csv(w, &rows))?;
+            Some(path)
+        }
+        None => None,
+    };
+    Ok(Batch { outcomes, summary })
+}
+
+/// Read every file and refuse names that are unsafe as folders or that collide, ignoring
+/// case, with an earlier file's.
+fn name_folders(files: &[&PathBuf]) -> Vec<Entry> {
+    let mut taken: HashMap<String, PathBuf> = HashMap::new();
+    files
+        .iter()
+        .map(|file| {
+            let stem = file
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let problem = match input::load_problem(file) {
+                Ok(p) => p,
+                Err(e) => return Entry::Refused(stem, e.to_string()),
+            };
+            if !is_one_component(&problem.name) {
+                let why = format!(
+                    "{}: name: '{}' cannot name an output folder",
+                    file.display(),
+                    problem.name
+                );
+                return Entry::Refused(problem.name, why);
+            }
+            let key = problem.name.to_lowercase();
+            if let Some(first) = taken.get(&key) {
+                let why = format!(
+                    "{}: name: '{}' is already the name of {} in this batch (names must differ, ignoring case, as they name output folders)",
+                    file.display(),
+                    problem.name,
+                    first.display()
+                );
+                return Entry::Refused(problem.name, why);
+            }
+            taken.insert(key, file.to_path_buf());
+            Entry::Ready(Box::new(problem))
+        })
+        .collect()
+}
+
+/// Whether `name` is exactly one ordinary path component (a second guard behind the
+/// validation of names).
+fn is_one_component(name: &str) -> bool {
+    let mut parts = Path::new(name).components();
+    matches!(
+        (parts.next(), parts.next()),
+        (Some(Component::Normal(c)), None) if c == std::ffi::OsStr::new(name)
+    )
+}
+
+fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome {
+    let out = settings.out.as_deref();
+    let problem = match entry {
+        Entry::Ready(p) => p,
+        Entry::Refused(name, why) => {
+            return Outcome {
+                row: SummaryRow::refused(name, planner.unwrap_or(DEFAULT_PLANNER), why.clone()),
+                text: format!("refused {why}\n"),
+                solved: false,
+                export_error: None,
+            }
+        }
+    };
+    let name = planner
+        .or(problem.planner.as_deref())
+        .unwrap_or(DEFAULT_PLANNER)
+        .to_string();
+    let Some(p) = (settings.lookup)(&name) else {
+        let why = format!("planner: unknown planner '{name}' (the file's `planner`)");
+        return Outcome {
+            row: SummaryRow::refused(&problem.name, &name, why.clone()),
+            text: format!("{} [{name}]: {why}\n", problem.name),
+            solved: false,
+            export_error: None,
+        };
+    };
+    let solved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let report = plan::solve(problem, p.as_ref());
+        let exported = match out {
+            Some(dir) => {
+                export::write_report_dir(&dir.join(&problem.name).join(&name), problem, &report)
+            }
+            None => Ok(()),
+        };
+        (report, exported)
+    }));
+    match solved {
+        Ok((report, exported)) => {
+            let verified = matches!(
+                report.status,
+                plan::Status::Solved | plan::Status::Approximate
+            );
+            let mut row = SummaryRow::of(&report);
+            let mut text = report::text(&report);
+            let export_error = exported.err().map(|e| e.to_string());
+            if let Some(why) = &export_error {
+                row.status = EXPORT_FAILED.into();
+                row.reason = format!("export: {why}");
+                text.push_str(&format!("  export failed: {why}\n"));
+            }
+            Outcome {
+                row,
+                text,
+                solved: verified && export_error.is_none(),
+                export_error,
+            }
+        }
+        Err(panic) => {
+            let msg = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "no message".into());
+            let why = format!("the planner panicked: {msg}");
+            let mut row = SummaryRow::refused(&problem.name, &name, why.clone());
+            row.status = plan::Status::Failed.as_str().into();
+            Outcome {
+                row,
+                text: format!("{} [{name}]: failed\n  reason: {why}\n", problem.name),
+                solved: false,
+                export_error: None,
+            }
+        }
+    }
+}
+
+/// Status of a summary row whose plan's files could not be written.
+pub const EXPORT_FAILED: &str = "export failed";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_component_names_only() {
+        assert!(is_one_component("hexagon"));
+        assert!(is_one_component("a b.c"));
+        for bad in ["", ".", "..", "a/b", "/abs", "../x", "x/"] {
+            assert!(!is_one_component(bad), "{bad}");
+        }
+    }
+}
