@@ -138,7 +138,9 @@ pub struct TrajectoryWriter<'a> {
 impl<'a> TrajectoryWriter<'a> {
     /// A writer that has written the header.
     pub fn new(out: &'a mut dyn Write, robots: &'a [Robot]) -> Result<Self, csv::Error> {
-        let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(out);
+        let mut w = csv::WriterBuilder::new()
+            .has_headers(false)
+            .from_writer(out);
         w.write_record(&header_of::<TrajectoryRow>()?)?;
         Ok(TrajectoryWriter { w, robots })
     }
@@ -208,17 +210,17 @@ pub fn write_assignment_csv(
     v: &crate::verify::Verification,
 ) -> Result<(), csv::Error> {
     let rows = plan.robots.iter().enumerate().map(|(i, r)| AssignmentRow {
-            robot: &r.name,
-            pivot_separation_mm: r.primary_separation(),
-            tumble_length_mm: r.tumble_length,
-            start_x_mm: plan.starts[i].x,
-            start_y_mm: plan.starts[i].y,
-            target_x_mm: plan.targets[i].x,
-            target_y_mm: plan.targets[i].y,
-            final_x_mm: v.finals[i].x,
-            final_y_mm: v.finals[i].y,
-            error_mm: v.errors[i],
-        });
+        robot: &r.name,
+        pivot_separation_mm: r.primary_separation(),
+        tumble_length_mm: r.tumble_length,
+        start_x_mm: plan.starts[i].x,
+        start_y_mm: plan.starts[i].y,
+        target_x_mm: plan.targets[i].x,
+        target_y_mm: plan.targets[i].y,
+        final_x_mm: v.finals[i].x,
+        final_y_mm: v.finals[i].y,
+        error_mm: v.errors[i],
+    });
     write_rows(out, rows)
 }
 
@@ -295,14 +297,14 @@ pub fn write_field_csv(
     currents: &[crate::field::CurrentSample],
 ) -> Result<(), csv::Error> {
     let rows = field.iter().zip(currents).map(|(f, c)| FieldRow {
-            t_s: f.t_s,
-            bx: f.bx_mt,
-            by: f.by_mt,
-            bz: f.bz_mt,
-            ix: c.ix_a,
-            iy: c.iy_a,
-            iz: c.iz_a,
-        });
+        t_s: f.t_s,
+        bx: f.bx_mt,
+        by: f.by_mt,
+        bz: f.bz_mt,
+        ix: c.ix_a,
+        iy: c.iy_a,
+        iz: c.iz_a,
+    });
     write_rows(out, rows)
 }
 

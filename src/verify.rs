@@ -69,7 +69,10 @@ pub const TRAJECTORY_POINTS: usize = 4_000_000;
 /// Bounding box (lower-left, upper-right) of a polygon.
 fn bounds(p: &Polygon) -> (Point, Point) {
     p.vertices.iter().fold(
-        (Point::repeat(f64::INFINITY), Point::repeat(f64::NEG_INFINITY)),
+        (
+            Point::repeat(f64::INFINITY),
+            Point::repeat(f64::NEG_INFINITY),
+        ),
         |(lo, hi), v| (lo.inf(v), hi.sup(v)),
     )
 }
@@ -83,9 +86,17 @@ fn box_distance(a: (Point, Point), b: (Point, Point)) -> f64 {
 
 /// Pairs of robots closer than `window`, found by a sweep along the axis of larger spread:
 /// calls `close(i, j, d)` for each such pair, `window` shrinking to what it returns.
-fn close_pairs(pos: &[Point], order: &mut Vec<usize>, mut window: f64, mut close: impl FnMut(usize, usize, f64) -> f64) {
+fn close_pairs(
+    pos: &[Point],
+    order: &mut Vec<usize>,
+    mut window: f64,
+    mut close: impl FnMut(usize, usize, f64) -> f64,
+) {
     let (lo, hi) = pos.iter().fold(
-        (Point::repeat(f64::INFINITY), Point::repeat(f64::NEG_INFINITY)),
+        (
+            Point::repeat(f64::INFINITY),
+            Point::repeat(f64::NEG_INFINITY),
+        ),
         |(lo, hi), p| (lo.inf(p), hi.sup(p)),
     );
     let axis = usize::from(hi.y - lo.y > hi.x - lo.x);

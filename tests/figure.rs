@@ -542,7 +542,7 @@ radius_mm = { min = 10, max = 20 }
 fn awkward_names_and_reasons_stay_well_formed() {
     let text = TWO_ROBOTS
         .replace("name = \"small\"", "name = \"<small & \\\"odd\\\">\"")
-        .replace("name = \"large\"", "name = \"l\\u0001arge'\"");
+        .replace("name = \"large\"", "name = \"l\u{e9}arge'\"");
     let problem = problem("awk<ward>&.toml", &text);
     let report = solve(&problem);
     let svg = plan_svg(&problem, &report).unwrap();

@@ -6,6 +6,7 @@ mod compare;
 mod export;
 mod field;
 mod figure;
+mod fuzz;
 mod hardening;
 mod input;
 mod maneuvers;

@@ -771,11 +771,9 @@ fn limits(check: &mut Checker, raw: &RawLimits) -> Option<Limits> {
     let sweep_ok = at_most(check, "sweep_max_deg", raw.sweep_max_deg, 180.0)
         & at_most(check, "sweep_min_deg", raw.sweep_min_deg, 180.0);
     let lift_ok = at_most(check, "lift_elevation_deg", raw.lift_elevation_deg, 90.0);
-    let mut get = |key: &str, v: Option<f64>, default: f64, range: &ranges::Plausible| {
-        match v {
-            None => Some(default),
-            Some(v) => check.within(&format!("limits.{key}"), v, range),
-        }
+    let mut get = |key: &str, v: Option<f64>, default: f64, range: &ranges::Plausible| match v {
+        None => Some(default),
+        Some(v) => check.within(&format!("limits.{key}"), v, range),
     };
     let sweep = &ranges::SWEEP_LIMIT_DEG;
     let (sweep_min_deg, sweep_max_deg) = if sweep_ok {
@@ -920,10 +918,7 @@ pub fn problem_name_problem(name: &str) -> Option<String> {
         Some(format!("'{name}' cannot name an output folder"))
     } else if name.trim() != name {
         Some(format!("'{name}' starts or ends with white space"))
-    } else if RESERVED_NAMES
-        .iter()
-        .any(|r| r.eq_ignore_ascii_case(name))
-    {
+    } else if RESERVED_NAMES.iter().any(|r| r.eq_ignore_ascii_case(name)) {
         Some(format!("'{name}' is the name of a file the batch writes"))
     } else {
         None

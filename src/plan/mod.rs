@@ -285,8 +285,7 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, PlanError> 
                 PlanError::Failed("no pivot walk keeps the minimum distance between robots (a station lies too close)".to_string())
             })?;
             for &w in &ways {
-                builder
-                    .pivot_leg(origin + w - builder.a, false)?;
+                builder.pivot_leg(origin + w - builder.a, false)?;
                 a_waypoints.push(origin + w);
             }
         } else {
@@ -303,8 +302,7 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, PlanError> 
                 .unwrap_or_else(|| vec![b_target - origin]);
             for (j, &w) in ways.iter().enumerate() {
                 let last = j + 1 == ways.len();
-                builder
-                    .tumble_leg(origin + w - builder.b, false, carry || !last)?;
+                builder.tumble_leg(origin + w - builder.b, false, carry || !last)?;
             }
         }
     }

@@ -1,0 +1,485 @@
+//! Hostile and extreme input (issue 9): nothing escapes `--out`, nothing aborts a batch, no
+//! non-finite number reaches a CSV, every accepted file is bounded work. Each test drives the
+//! real executable in a temporary folder with the defect's reproduction.
+
+use crate::util::{col, read_csv, text, Dir};
+
+fn two_robots() -> String {
+    Dir::library("two_robots.toml")
+}
+
+/// `two_robots.toml` with a top-level `name`.
+fn named(name: &str) -> String {
+    two_robots().replacen("format = 1\n", &format!("format = 1\nname = {name:?}\n"), 1)
+}
+
+/// Every file of `dir` lies inside `out/` or is one of `inputs`.
+fn nothing_outside(dir: &Dir, out: &str, inputs: &[&str]) {
+    for f in dir.files() {
+        let inside = f.starts_with(out) || inputs.iter().any(|i| f == std::path::Path::new(i));
+        assert!(inside, "{} was written outside {out}/", f.display());
+    }
+}
+
+#[test]
+fn problem_names_never_leave_the_output_folder() {
+    let dir = Dir::new();
+    let cases = [
+        ("up.toml", named("../../escaped"), "path separator"),
+        ("abs.toml", named("/tmp/magswarm-escaped"), "path separator"),
+        ("empty.toml", named(""), "must not be empty"),
+        (
+            "summary.toml",
+            named("summary.csv"),
+            "a file the batch writes",
+        ),
+        ("...toml", two_robots(), "cannot name an output folder"),
+        ("tab.toml", named("a\tb"), "control characters"),
+    ];
+    std::fs::create_dir_all(dir.path().join("deep/er")).unwrap();
+    let mut inputs = Vec::new();
+    for (file, contents, why) in &cases {
+        dir.write(&format!("deep/er/{file}"), contents);
+        inputs.push(format!("deep/er/{file}"));
+        let out = dir.run(&["check", &format!("deep/er/{file}")]);
+        assert_eq!(out.status.code(), Some(1), "{file}");
+        let err = text(&out.stderr);
+        assert!(
+            err.contains(file) && err.contains("name") && err.contains(why),
+            "{err}"
+        );
+    }
+    dir.write("deep/er/good.toml", &two_robots());
+    inputs.push("deep/er/good.toml".into());
+    let out = dir.run(&[
+        "solve",
+        "deep/er",
+        "--out",
+        "deep/er/out",
+        "--planner",
+        "leader",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    let inputs: Vec<&str> = inputs.iter().map(String::as_str).collect();
+    nothing_outside(&dir, "deep/er/out", &inputs);
+    assert!(dir
+        .path()
+        .join("deep/er/out/good/leader/figure.svg")
+        .exists());
+    let (h, rows) = read_csv(&dir.path().join("deep/er/out/summary.csv"));
+    assert_eq!(rows.len(), cases.len() + 1);
+    assert_eq!(
+        rows.iter()
+            .filter(|r| &r[col(&h, "status")] == "invalid")
+            .count(),
+        cases.len()
+    );
+}
+
+#[test]
+fn names_that_differ_only_in_case_are_refused_in_one_batch() {
+    let dir = Dir::new();
+    dir.write("a.toml", &named("Hexagon"));
+    dir.write("b.toml", &named("hexagon"));
+    let out = dir.run(&[
+        "solve",
+        "a.toml",
+        "b.toml",
+        "--out",
+        "out",
+        "--planner",
+        "relaxed",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let all = text(&out.stdout);
+    assert!(
+        all.contains("b.toml") && all.contains("ignoring case"),
+        "{all}"
+    );
+    let (h, rows) = read_csv(&dir.path().join("out/summary.csv"));
+    assert_eq!(&rows[0][col(&h, "status")], "solved");
+    assert_eq!(&rows[1][col(&h, "status")], "invalid");
+    assert!(!dir.path().join("out/hexagon").exists());
+}
+
+#[test]
+fn implausible_values_are_refused_naming_the_field() {
+    let dir = Dir::new();
+    let cases = [
+        (
+            "pivot_separation_mm = 3",
+            "pivot_separation_mm = 1e-300",
+            "swarm.robot[0].pivot_separation_mm",
+        ),
+        (
+            "sweep_min_deg = 10",
+            "sweep_min_deg = 1e-300",
+            "limits.sweep_min_deg",
+        ),
+        (
+            "[limits]",
+            "[limits]\nstep_rate_hz = 1e-308",
+            "limits.step_rate_hz",
+        ),
+        (
+            "pivot_separation_mm = 9",
+            "pivot_separation_mm = 1.797e308",
+            "swarm.robot[1].pivot_separation_mm",
+        ),
+        (
+            "design = \"secondary\"",
+            "design = \"secondary\"\nheading_deg = 1e300",
+            "swarm.heading_deg",
+        ),
+        (
+            "start_mm = [20, -30]",
+            "start_mm = [20, -30]\ntumble_length_mm = 1e308",
+            "tumble_length_mm",
+        ),
+    ];
+    for (k, (from, to, field)) in cases.iter().enumerate() {
+        let name = format!("case{k}.toml");
+        dir.write(&name, &two_robots().replacen(from, to, 1));
+        let out = dir.run(&["check", &name]);
+        assert_eq!(out.status.code(), Some(1), "{to}");
+        let err = text(&out.stderr);
+        assert!(
+            err.contains(&name) && err.contains(field) && err.contains("plausible range"),
+            "{err}"
+        );
+    }
+    // Schedules: the rate, a tumble length, a separation, a duration.
+    let schedule = "format = 1\nstep_rate_hz = RATE\n[[robot]]\nname = \"a\"\npivot_separation_mm = SEP\ntumble_length_mm = TUMBLE\nstart_mm = [0, 0]\n[[step]]\ntumble = 1\nduration_s = DUR\n";
+    let good = [
+        ("RATE", "2"),
+        ("SEP", "3"),
+        ("TUMBLE", "10"),
+        ("DUR", "0.5"),
+    ];
+    for (key, bad, field) in [
+        ("RATE", "5e-324", "step_rate_hz"),
+        ("TUMBLE", "1e308", "robot[0].tumble_length_mm"),
+        ("SEP", "1e308", "robot[0].pivot_separation_mm"),
+        ("DUR", "1e300", "step[0].duration_s"),
+    ] {
+        let mut s = schedule.to_string();
+        for (k, v) in good {
+            s = s.replace(k, if k == key { bad } else { v });
+        }
+        dir.write("x.schedule.toml", &s);
+        let out = dir.run(&["simulate", "x.schedule.toml", "--out", "t.csv"]);
+        assert_eq!(out.status.code(), Some(1), "{key}");
+        let err = text(&out.stderr);
+        assert!(
+            err.contains(field) && err.contains("plausible range"),
+            "{err}"
+        );
+        assert!(!dir.path().join("t.csv").exists());
+    }
+}
+
+#[test]
+fn a_plan_too_long_to_make_is_reported_and_the_batch_goes_on() {
+    let dir = Dir::new();
+    // Plausible but extreme: 1 um pivots and 0.01 degree sweeps would need ~7e8 steps.
+    let tiny = two_robots()
+        .replacen("pivot_separation_mm = 3", "pivot_separation_mm = 0.001", 1)
+        .replacen("sweep_min_deg = 10", "sweep_min_deg = 0.01", 1)
+        .replacen("sweep_max_deg = 40", "sweep_max_deg = 0.01", 1);
+    dir.write(
+        "a_tiny.toml",
+        &tiny.replacen("format = 1\n", "format = 1\nplanner = \"leader\"\n", 1),
+    );
+    dir.write("b_good.toml", &two_robots());
+    let out = dir.run(&["solve", ".", "--out", "out"]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    let (h, rows) = read_csv(&dir.path().join("out/summary.csv"));
+    assert_eq!(&rows[0][col(&h, "status")], "too large");
+    assert!(rows[0][col(&h, "reason")].contains("1000000 steps"));
+    assert_eq!(&rows[1][col(&h, "status")], "solved");
+}
+
+#[test]
+fn schedules_longer_than_the_cap_are_refused() {
+    let dir = Dir::new();
+    let walk = "[[step]]\nwalk = \"S\"\nsweep_deg = 20\nsteps = 600000\n";
+    let head = "format = 1\n[[robot]]\nname = \"a\"\npivot_separation_mm = 3\nstart_mm = [0, 0]\n";
+    dir.write("long.schedule.toml", &format!("{head}{walk}{walk}"));
+    let out = dir.run(&["check", "long.schedule.toml"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(err.contains("step[1]") && err.contains("1000000"), "{err}");
+    // Samples per step are bounded, and so is the trajectory's size.
+    dir.write("one.schedule.toml", &format!("{head}{walk}"));
+    let out = dir.run(&[
+        "simulate",
+        "one.schedule.toml",
+        "--samples-per-step",
+        "1001",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = dir.run(&[
+        "simulate",
+        "one.schedule.toml",
+        "--samples-per-step",
+        "1000",
+        "--out",
+        "t.csv",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("rows"), "{}", text(&out.stderr));
+    assert!(!dir.path().join("t.csv").exists());
+}
+
+#[test]
+fn simulate_streams_a_long_schedule() {
+    let dir = Dir::new();
+    let head = "format = 1\n[[robot]]\nname = \"a\"\npivot_separation_mm = 3\nstart_mm = [0, 0]\n";
+    let walk = "[[step]]\nwalk = \"S\"\nsweep_deg = 20\nsteps = 20000\n";
+    dir.write("w.schedule.toml", &format!("{head}{walk}"));
+    let out = dir.run(&[
+        "simulate",
+        "w.schedule.toml",
+        "--samples-per-step",
+        "2",
+        "--out",
+        "t.csv",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let (h, rows) = read_csv(&dir.path().join("t.csv"));
+    assert_eq!(rows.len(), 1 + 20000 * 2);
+    let t = col(&h, "t_s");
+    let last: f64 = rows[rows.len() - 1][t].parse().unwrap();
+    assert!((last - 10000.0).abs() < 1e-6, "{last}");
+}
+
+#[test]
+fn files_named_on_the_command_line_are_read_whatever_their_extension() {
+    let dir = Dir::new();
+    dir.write("x.TOML", &two_robots());
+    let out = dir.run(&["check", "x.TOML"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).contains("ok x.TOML"));
+    dir.write(".toml", "not a problem");
+    let out = dir.run(&["check", ".toml"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains(".toml"));
+    // Nothing read at all is not success.
+    std::fs::create_dir(dir.path().join("empty")).unwrap();
+    for cmd in ["check", "solve"] {
+        let out = dir.run(&[cmd, "empty"]);
+        assert_eq!(out.status.code(), Some(1), "{cmd}");
+        assert!(text(&out.stderr).contains("nothing was read"), "{cmd}");
+    }
+}
+
+#[test]
+fn every_csv_has_its_header_even_without_rows() {
+    let dir = Dir::new();
+    // Starts on the targets: a plan of no steps.
+    let still = two_robots().replacen(
+        "points_mm = [[10, 25], [-15, 30]]",
+        "points_mm = [[-20, -30], [20, -30]]",
+        1,
+    );
+    dir.write("still.toml", &still);
+    let out = dir.run(&["solve", "still.toml", "--out", "out", "--planner", "leader"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let (h, rows) = read_csv(&dir.path().join("out/still/leader/schedule.csv"));
+    assert!(rows.is_empty());
+    assert_eq!(h.get(0), Some("step"));
+    let mut buf = Vec::new();
+    magswarm::export::write_summary_csv(&mut buf, &[]).unwrap();
+    assert!(String::from_utf8(buf)
+        .unwrap()
+        .starts_with("problem,planner,status"));
+}
+
+#[test]
+fn no_non_finite_number_is_written() {
+    let row = magswarm::export::SummaryRow {
+        duration_s: f64::INFINITY,
+        ..Default::default()
+    };
+    let mut buf = Vec::new();
+    let err = magswarm::export::write_summary_csv(&mut buf, &[row]).unwrap_err();
+    assert!(err.to_string().contains("non-finite"), "{err}");
+    let row = magswarm::export::SummaryRow {
+        gap: Some(f64::NAN),
+        ..Default::default()
+    };
+    assert!(magswarm::export::write_summary_csv(&mut Vec::new(), &[row]).is_err());
+}
+
+#[test]
+fn export_failures_go_to_stderr_mark_the_row_and_exit_4() {
+    let dir = Dir::new();
+    dir.write("two.toml", &two_robots());
+    // A file stands where the plan's folder should be.
+    dir.write("out/two", "in the way");
+    for format in ["text", "brief"] {
+        let out = dir.run(&[
+            "solve",
+            "two.toml",
+            "--out",
+            "out",
+            "--planner",
+            "leader",
+            "--format",
+            format,
+        ]);
+        assert_eq!(out.status.code(), Some(4), "{format}");
+        let err = text(&out.stderr);
+        assert!(
+            err.contains("export failed") && err.contains("out/two"),
+            "{err}"
+        );
+        let (h, rows) = read_csv(&dir.path().join("out/summary.csv"));
+        assert_eq!(&rows[0][col(&h, "status")], "export failed");
+        assert!(rows[0][col(&h, "reason")].contains("export"));
+    }
+}
+
+#[test]
+fn obstacles_and_names_have_caps() {
+    let dir = Dir::new();
+    let polygon = |n: usize| {
+        let pts: Vec<String> = (0..n)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                format!("[{:.9}, {:.9}]", 40.0 + 5.0 * a.cos(), 40.0 + 5.0 * a.sin())
+            })
+            .collect();
+        format!("\n[[obstacle]]\nvertices_mm = [{}]\n", pts.join(", "))
+    };
+    dir.write("ok.toml", &(two_robots() + &polygon(1000)));
+    let out = dir.run(&["check", "ok.toml"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    dir.write("big.toml", &(two_robots() + &polygon(100_000)));
+    let out = dir.run(&["check", "big.toml"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("at most 1000"),
+        "{}",
+        text(&out.stderr)
+    );
+    let long = "x".repeat(100_000);
+    dir.write(
+        "long.toml",
+        &two_robots().replacen("name = \"small\"", &format!("name = \"{long}\""), 1),
+    );
+    let out = dir.run(&["check", "long.toml"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("swarm.robot[0].name") && err.contains("at most 64"),
+        "{}",
+        &err[..err.len().min(300)]
+    );
+    assert!(err.len() < 1000, "the message does not repeat the name");
+}
+
+#[cfg(unix)]
+#[test]
+fn outputs_get_the_usual_mode() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = Dir::new();
+    dir.write("two.toml", &two_robots());
+    let out = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "umask 022 && exec '{}' solve two.toml --out out --planner relaxed",
+            env!("CARGO_BIN_EXE_magswarm")
+        ))
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    for f in [
+        "out/summary.csv",
+        "out/two/relaxed/schedule.csv",
+        "out/two/relaxed/figure.svg",
+    ] {
+        let mode = std::fs::metadata(dir.path().join(f))
+            .unwrap()
+            .permissions()
+            .mode();
+        assert_eq!(mode & 0o777, 0o644, "{f}");
+    }
+}
+
+#[test]
+fn an_out_that_is_a_file_is_named_as_such() {
+    let dir = Dir::new();
+    dir.write("two.toml", &two_robots());
+    dir.write("results", "a file");
+    let out = dir.run(&["solve", "two.toml", "--out", "results"]);
+    assert_eq!(out.status.code(), Some(4));
+    assert!(text(&out.stderr).contains("--out results: is a file, not a folder"));
+}
+
+#[test]
+fn exact_refuses_swarms_beyond_its_size() {
+    let mut toml = String::from("format = 1\n[swarm]\n");
+    let mut targets = Vec::new();
+    for k in 0..13 {
+        toml += &format!(
+            "[[swarm.robot]]\nname = \"r{k}\"\npivot_separation_mm = {}\nstart_mm = [{}, -40]\n",
+            3 + 2 * (k % 4),
+            -48 + 8 * k
+        );
+        targets.push(format!("[{}, 40]", -48 + 8 * k));
+    }
+    toml += &format!("[targets]\npoints_mm = [{}]\n", targets.join(", "));
+    let problem = magswarm::input::parse_problem(std::path::Path::new("big.toml"), &toml).unwrap();
+    let report =
+        magswarm::plan::solve(&problem, magswarm::plan::planner("exact").unwrap().as_ref());
+    assert_eq!(report.status, magswarm::plan::Status::TooLarge);
+    assert_eq!(
+        report.reason.as_deref(),
+        Some("too large for exact (n = 13, limit 12)")
+    );
+}
+
+/// A planner that panics, to show a batch survives it.
+struct Boom;
+
+impl magswarm::plan::Planner for Boom {
+    fn name(&self) -> &'static str {
+        "boom"
+    }
+    fn plan(
+        &self,
+        _: &magswarm::plan::instance::Instance,
+    ) -> Result<magswarm::plan::Candidate, magswarm::plan::PlanError> {
+        panic!("boom on purpose")
+    }
+}
+
+#[test]
+fn a_planner_panic_fails_its_row_and_the_batch_goes_on() {
+    let dir = Dir::new();
+    let a = dir.write("a.toml", &two_robots());
+    let b = dir.write("b.toml", &named("b"));
+    let settings = magswarm::batch::Settings {
+        planners: vec!["boom".into(), "relaxed".into()],
+        out: Some(dir.path().join("out")),
+        jobs: 1,
+        lookup: |name| match name {
+            "boom" => Some(Box::new(Boom)),
+            other => magswarm::plan::planner(other),
+        },
+    };
+    let batch = magswarm::batch::solve(&[a, b], &settings, &|| {}).unwrap();
+    assert_eq!(batch.outcomes.len(), 4);
+    for o in &batch.outcomes {
+        if o.row.planner == "boom" {
+            assert_eq!(o.row.status, "failed");
+            assert!(o.row.reason.contains("boom on purpose"), "{}", o.row.reason);
+        } else {
+            assert_eq!(o.row.status, "solved");
+        }
+    }
+    let (_, rows) = read_csv(&dir.path().join("out/summary.csv"));
+    assert_eq!(rows.len(), 4);
+}
