@@ -136,7 +136,8 @@ impl Schedule {
 
     /// Total duration in seconds.
     pub fn duration_s(&self) -> f64 {
-        self.steps.iter().map(|s| s.duration_s).sum()
+        // A fold from +0.0: an empty sum of f64 is -0.0.
+        self.steps.iter().fold(0.0, |t, s| t + s.duration_s)
     }
 
     /// Counts of (pivot steps, tumbles, turns).

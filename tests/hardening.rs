@@ -283,11 +283,21 @@ fn every_csv_has_its_header_even_without_rows() {
         1,
     );
     dir.write("still.toml", &still);
-    let out = dir.run(&["solve", "still.toml", "--out", "out", "--planner", "leader"]);
+    let planners = "leader,relaxed,exact,maneuver";
+    let out = dir.run(&["solve", "still.toml", "--out", "out", "--planner", planners]);
     assert!(out.status.success(), "{}", text(&out.stderr));
-    let (h, rows) = read_csv(&dir.path().join("out/still/leader/schedule.csv"));
-    assert!(rows.is_empty());
-    assert_eq!(h.get(0), Some("step"));
+    for planner in planners.split(',') {
+        let path = format!("out/still/{planner}/schedule.csv");
+        let (h, rows) = read_csv(&dir.path().join(path));
+        assert!(
+            rows.is_empty(),
+            "{planner} plans {} steps where 0 suffice",
+            rows.len()
+        );
+        assert_eq!(h.get(0), Some("step"));
+    }
+    let (h, rows) = read_csv(&dir.path().join("out/summary.csv"));
+    assert!(rows.iter().all(|r| &r[col(&h, "duration_s")] == "0.0"));
     let mut buf = Vec::new();
     magswarm::export::write_summary_csv(&mut buf, &[]).unwrap();
     assert!(String::from_utf8(buf)

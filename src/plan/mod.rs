@@ -226,6 +226,10 @@ impl Report {
     }
 }
 
+/// A leg that moves no robot farther than this (mm) is solver noise: a tenth of the exactness
+/// tolerance.
+const NOISE_MM: f64 = EXACT_TOLERANCE_MM / 10.0;
+
 /// Turn a candidate into whole steps, leg by leg: pivot walks around the forbidden discs of
 /// robot pairs, tumbles split over at most two headings.
 pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, PlanError> {
@@ -240,7 +244,8 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, PlanError> 
     let mut builder = synthesis::Builder::new(inst, &seps, &tumbles, &cont.starts, margins);
     // Legs far shorter than a step are solver noise or not worth their turns (a split tumble of
     // almost nothing is a round trip of two whole tumbles): fold each into the longest leg of
-    // its kind. Walk legs under 0.02 and tumble legs under 0.05 unit robots are folded.
+    // its kind. Walk legs under 0.02 and tumble legs under 0.05 unit robots are folded; a net
+    // leg that moves no robot by NOISE_MM is dropped.
     let mut legs = cont.legs.clone();
     for walk in [true, false] {
         let small = if walk { 0.02 } else { 0.05 };
@@ -251,13 +256,27 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, PlanError> 
             .filter(|&k| legs[k].d.norm() >= small)
             .into_iter()
             .collect();
+        // Without a real leg of this kind, the small ones meet in the first of them.
+        let into = real
+            .first()
+            .copied()
+            .or_else(|| (0..legs.len()).find(|&k| legs[k].walk == walk));
         for k in 0..legs.len() {
-            if legs[k].walk == walk && legs[k].d.norm() < small && !real.contains(&k) {
-                if let Some(&into) = real.first() {
+            if legs[k].walk == walk && legs[k].d.norm() < small && Some(k) != into {
+                if let Some(into) = into {
                     let d = legs[k].d;
                     legs[into].d += d;
                     legs[k].d = Point::zeros();
                 }
+            }
+        }
+        // What is left of solver noise moves no robot measurably: drop it.
+        let scale = if walk { &seps } else { &tumbles }
+            .iter()
+            .fold(0.0, |a: f64, &b| a.max(b));
+        if let Some(k) = into.filter(|&k| legs[k].d.norm() < small) {
+            if legs[k].d.norm() * scale < NOISE_MM {
+                legs[k].d = Point::zeros();
             }
         }
     }
