@@ -1,9 +1,10 @@
 //! Simulator throughput in robot-steps per second (target: >= 5e7 at n = 1000 on one core).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use magswarm::geometry::Point;
 use magswarm::motion::{PivotEnd, Primitive, Schedule, TumbleSense};
 use magswarm::robot::{Design, PAPER_SEPARATIONS_MM};
-use magswarm::sim::{Point, Simulator, SwarmState};
+use magswarm::sim::{Simulator, SwarmState};
 use std::hint::black_box;
 
 fn schedule(steps: usize) -> Schedule {

@@ -3,7 +3,7 @@
 //! All functions take a robot of pivot separation `s` (mm) starting at the origin with heading 0;
 //! rotate and translate the result for other starts. Angles in degrees.
 
-use crate::sim::Point;
+use crate::geometry::Point;
 
 fn floor_half(i: i64) -> f64 {
     i.div_euclid(2) as f64

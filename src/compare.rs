@@ -22,11 +22,11 @@
 //! Markdown summary reports once, labelled as such.
 
 use crate::generate::{self, to_toml};
+use crate::geometry::Point;
 use crate::geometry::Polygon;
 use crate::plan::{self, Report, Status};
 use crate::problem::{Limits, Obstacle, Problem, RobotSlot, Targets};
 use crate::robot::{Design, PAPER_SEPARATIONS_MM};
-use crate::sim::Point;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::fmt::{self, Write as _};

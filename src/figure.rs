@@ -7,10 +7,10 @@
 //! as plain `<text>` elements (no font files are needed: the browser lays the text out); the
 //! figure also carries a `<title>` and `<desc>` for viewers and screen readers.
 
+use crate::geometry::Point;
 use crate::geometry::{self, Polygon};
 use crate::plan::{Report, Status};
 use crate::problem::{Problem, Targets};
-use crate::sim::Point;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;

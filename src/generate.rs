@@ -44,13 +44,13 @@
 //! so that an instance depends on nothing but these three values, whatever crate versions are
 //! used. Coordinates are rounded to 0.001 mm, so [`to_toml`] writes short numbers.
 
+use crate::geometry::Point;
 use crate::geometry::Polygon;
 use crate::problem::{
     Assignment, CoilSystem, Interval, InventoryItem, Limits, Pattern, Problem, Region2, RobotSlot,
     Shape, StartRegion, Targets, Workspace,
 };
 use crate::robot::{Design, Robot, PAPER_SEPARATIONS_MM};
-use crate::sim::Point;
 use std::fmt::{self, Write as _};
 use std::str::FromStr;
 

@@ -1,6 +1,9 @@
 //! Planar geometry: polygons, segments, rectangles.
 
-use crate::sim::Point;
+use nalgebra::Vector2;
+
+/// A point or displacement in the workspace plane (mm), or in the (A, B) unit plane.
+pub type Point = Vector2<f64>;
 
 /// z-component of (b - a) x (c - a).
 pub fn cross(a: Point, b: Point, c: Point) -> f64 {

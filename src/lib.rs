@@ -24,8 +24,9 @@ pub mod sim;
 pub mod solver;
 pub mod verify;
 
+pub use geometry::Point;
 pub use input::{load_problem, load_schedule, InputError};
 pub use motion::{PivotEnd, Primitive, Schedule, Step, TumbleSense};
 pub use problem::Problem;
 pub use robot::{Design, Footprint, Robot};
-pub use sim::{Point, SimError, Simulator, SwarmState, Trajectory, UnitState};
+pub use sim::{SimError, Simulator, SwarmState, Trajectory, UnitState};

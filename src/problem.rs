@@ -1,8 +1,8 @@
 //! The planning problem: what a problem file describes, after validation.
 
+use crate::geometry::Point;
 use crate::geometry::Polygon;
 use crate::robot::Robot;
-use crate::sim::Point;
 
 /// The rectangular workspace, centred on the origin (mm).
 #[derive(Debug, Clone, Copy, PartialEq)]

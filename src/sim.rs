@@ -6,10 +6,9 @@
 
 use crate::motion::{Primitive, Schedule};
 use crate::robot::{PivotMode, Robot};
-use nalgebra::Vector2;
 use thiserror::Error;
 
-pub type Point = Vector2<f64>;
+use crate::geometry::Point;
 
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SimError {

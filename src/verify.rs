@@ -1,11 +1,12 @@
 //! Verification by simulation: a plan is solved only if its simulated trajectory reaches the
 //! targets and keeps every limit at every sample.
 
+use crate::geometry::Point;
 use crate::geometry::{point_segment_distance, rectangle, Polygon};
 use crate::motion::{Primitive, Schedule};
 use crate::problem::{Limits, Obstacle, Workspace};
 use crate::robot::Robot;
-use crate::sim::{Point, SimError, Simulator, SwarmState, Trajectory};
+use crate::sim::{SimError, Simulator, SwarmState, Trajectory};
 
 /// Samples per step used to verify (the last at the step's end).
 pub const SAMPLES_PER_STEP: usize = 16;
@@ -28,12 +29,148 @@ pub struct Verification {
     /// there are none).
     pub min_obstacle_clearance_mm: f64,
     /// Everything that broke a limit, first occurrence of each kind.
-    pub violations: Vec<String>,
+    pub violations: Vec<Violation>,
+}
+
+/// The kinds of limit a plan can break.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ViolationKind {
+    Sweep,
+    Turn,
+    Start,
+    Target,
+    Distance,
+    Workspace,
+    Obstacle,
+}
+
+impl ViolationKind {
+    /// The word reports and CSV files use.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ViolationKind::Sweep => "sweep",
+            ViolationKind::Turn => "turn",
+            ViolationKind::Start => "start",
+            ViolationKind::Target => "target",
+            ViolationKind::Distance => "distance",
+            ViolationKind::Workspace => "workspace",
+            ViolationKind::Obstacle => "obstacle",
+        }
+    }
+}
+
+/// One limit a simulated plan broke, with where and when.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Violation {
+    /// A pivot step sweeps outside the problem's sweep limits.
+    Sweep {
+        step: usize,
+        sweep_deg: f64,
+        min_deg: f64,
+        max_deg: f64,
+    },
+    /// A turn in place where the problem forbids them.
+    Turn { step: usize },
+    /// A designed start outside the start region.
+    Start { robot: String, at: Point },
+    /// A robot ends too far from its target.
+    Target { robot: String, error_mm: f64 },
+    /// Two robots closer than the minimum distance.
+    Distance {
+        robots: (String, String),
+        distance_mm: f64,
+        minimum_mm: f64,
+        t_s: f64,
+    },
+    /// A footprint outside the workspace.
+    Workspace { robot: String, t_s: f64 },
+    /// A footprint touching an obstacle.
+    Obstacle {
+        robot: String,
+        obstacle: String,
+        t_s: f64,
+    },
+}
+
+impl Violation {
+    pub fn kind(&self) -> ViolationKind {
+        match self {
+            Violation::Sweep { .. } => ViolationKind::Sweep,
+            Violation::Turn { .. } => ViolationKind::Turn,
+            Violation::Start { .. } => ViolationKind::Start,
+            Violation::Target { .. } => ViolationKind::Target,
+            Violation::Distance { .. } => ViolationKind::Distance,
+            Violation::Workspace { .. } => ViolationKind::Workspace,
+            Violation::Obstacle { .. } => ViolationKind::Obstacle,
+        }
+    }
+}
+
+impl std::fmt::Display for Violation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: ", self.kind().as_str())?;
+        match self {
+            Violation::Sweep {
+                step,
+                sweep_deg,
+                min_deg,
+                max_deg,
+            } => write!(
+                f,
+                "step {step} sweeps {sweep_deg:.6} deg, outside [{min_deg}, {max_deg}]"
+            ),
+            Violation::Turn { step } => {
+                write!(f, "step {step} turns in place, which the problem forbids")
+            }
+            Violation::Start { robot, at } => write!(
+                f,
+                "robot '{robot}' starts at ({:.3}, {:.3}), outside the start region",
+                at.x, at.y
+            ),
+            Violation::Target { robot, error_mm } => {
+                write!(f, "robot '{robot}' ends {error_mm:.3e} mm from its target")
+            }
+            Violation::Distance {
+                robots: (a, b),
+                distance_mm,
+                minimum_mm,
+                t_s,
+            } => write!(
+                f,
+                "robots '{a}' and '{b}' are {distance_mm:.4} mm apart at t = {t_s:.3} s (minimum {minimum_mm})"
+            ),
+            Violation::Workspace { robot, t_s } => {
+                write!(f, "robot '{robot}' leaves the workspace at t = {t_s:.3} s")
+            }
+            Violation::Obstacle {
+                robot,
+                obstacle,
+                t_s,
+            } => write!(
+                f,
+                "robot '{robot}' touches obstacle '{obstacle}' at t = {t_s:.3} s"
+            ),
+        }
+    }
 }
 
 impl Verification {
     pub fn passed(&self) -> bool {
         self.violations.is_empty()
+    }
+
+    /// Whether a violation of `kind` was found.
+    pub fn broke(&self, kind: ViolationKind) -> bool {
+        self.violations.iter().any(|v| v.kind() == kind)
+    }
+
+    /// The violations, readable, joined by `; `.
+    pub fn describe(&self) -> String {
+        self.violations
+            .iter()
+            .map(|v| v.to_string())
+            .collect::<Vec<_>>()
+            .join("; ")
     }
 }
 
@@ -126,11 +263,11 @@ pub fn verify(
     schedule: &Schedule,
     req: &Requirements,
 ) -> Result<(Verification, Trajectory), SimError> {
-    let mut violations: Vec<String> = Vec::new();
+    let mut violations: Vec<Violation> = Vec::new();
     // The first violation of each kind.
-    fn note(violations: &mut Vec<String>, kind: &str, text: String) {
-        if !violations.iter().any(|v| v.starts_with(kind)) {
-            violations.push(format!("{kind}: {text}"));
+    fn note(violations: &mut Vec<Violation>, v: Violation) {
+        if !violations.iter().any(|w| w.kind() == v.kind()) {
+            violations.push(v);
         }
     }
     let lim = req.limits;
@@ -141,20 +278,17 @@ pub fn verify(
                 if s < lim.sweep_min_deg - 1e-9 || s > lim.sweep_max_deg + 1e-9 {
                     note(
                         &mut violations,
-                        "sweep",
-                        format!(
-                            "step {k} sweeps {sweep_deg:.6} deg, outside [{}, {}]",
-                            lim.sweep_min_deg, lim.sweep_max_deg
-                        ),
+                        Violation::Sweep {
+                            step: k,
+                            sweep_deg,
+                            min_deg: lim.sweep_min_deg,
+                            max_deg: lim.sweep_max_deg,
+                        },
                     );
                 }
             }
             Primitive::Turn { .. } if !lim.turn_in_place => {
-                note(
-                    &mut violations,
-                    "turn",
-                    format!("step {k} turns in place, which the problem forbids"),
-                );
+                note(&mut violations, Violation::Turn { step: k });
             }
             _ => {}
         }
@@ -179,11 +313,10 @@ pub fn verify(
             if !inside {
                 note(
                     &mut violations,
-                    "start",
-                    format!(
-                        "robot '{}' starts at ({:.3}, {:.3}), outside the start region",
-                        robots[i].name, p.x, p.y
-                    ),
+                    Violation::Start {
+                        robot: robots[i].name.clone(),
+                        at: *p,
+                    },
                 );
             }
         }
@@ -222,11 +355,12 @@ pub fn verify(
             if d < r - 1e-9 && !distance_noted {
                 note(
                     &mut violations,
-                    "distance",
-                    format!(
-                        "robots '{}' and '{}' are {d:.4} mm apart at t = {:.3} s (minimum {r})",
-                        robots[i].name, robots[j].name, sample.t_s
-                    ),
+                    Violation::Distance {
+                        robots: (robots[i].name.clone(), robots[j].name.clone()),
+                        distance_mm: d,
+                        minimum_mm: r,
+                        t_s: sample.t_s,
+                    },
                 );
                 distance_noted = true;
             }
@@ -245,11 +379,10 @@ pub fn verify(
                 if clearance < -1e-9 {
                     note(
                         &mut violations,
-                        "workspace",
-                        format!(
-                            "robot '{}' leaves the workspace at t = {:.3} s",
-                            robots[i].name, sample.t_s
-                        ),
+                        Violation::Workspace {
+                            robot: robots[i].name.clone(),
+                            t_s: sample.t_s,
+                        },
                     );
                 }
             }
@@ -266,11 +399,11 @@ pub fn verify(
                 if d <= 0.0 {
                     note(
                         &mut violations,
-                        "obstacle",
-                        format!(
-                            "robot '{}' touches obstacle '{}' at t = {:.3} s",
-                            robots[i].name, o.name, sample.t_s
-                        ),
+                        Violation::Obstacle {
+                            robot: robots[i].name.clone(),
+                            obstacle: o.name.clone(),
+                            t_s: sample.t_s,
+                        },
                     );
                 }
             }
@@ -308,8 +441,10 @@ pub fn verify(
             .expect("robots");
         note(
             &mut violations,
-            "target",
-            format!("robot '{}' ends {e:.3e} mm from its target", robots[i].name),
+            Violation::Target {
+                robot: robots[i].name.clone(),
+                error_mm: *e,
+            },
         );
     }
     Ok((

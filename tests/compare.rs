@@ -71,7 +71,11 @@ fn a_failed_verification_counts_as_unsolved() {
         .as_mut()
         .unwrap()
         .violations
-        .push("obstacle: made up for the test".into());
+        .push(magswarm::verify::Violation::Obstacle {
+            robot: "made up".into(),
+            obstacle: "for the test".into(),
+            t_s: 0.0,
+        });
     let row = RunRow::of_report(&inst, "relaxed", 1, &report, 1.0);
     assert!(!row.solved, "violations make a run unsolved");
     report.status = Status::FailedVerification;

@@ -1,8 +1,9 @@
 //! `magswarm solve --out`: the files a batch writes, read back and replayed.
 
+use magswarm::geometry::Point;
 use magswarm::motion::{PivotEnd, Primitive, Schedule, TumbleSense};
 use magswarm::robot::{Footprint, Robot};
-use magswarm::sim::{Point, Simulator, SwarmState};
+use magswarm::sim::{Simulator, SwarmState};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -7,8 +7,8 @@ mod schedule_file;
 pub use problem_file::{load_problem, parse_problem, problem_name_problem, RESERVED_NAMES};
 pub use schedule_file::{load_schedule, parse_schedule, ScheduleFile};
 
+use crate::geometry::Point;
 use crate::robot::{Design, Footprint, Robot, DEFAULT_WIDTH_MM};
-use crate::sim::Point;
 use serde::de::DeserializeOwned;
 use serde::Deserialize;
 use std::fmt;

@@ -2,13 +2,13 @@
 
 use super::ranges::{self, MAX_ROBOTS};
 use super::{deserialize, read, Checker, InputError, OneOrMany, RawRobot, RobotBody};
+use crate::geometry::Point;
 use crate::geometry::Polygon;
 use crate::problem::{
     Assignment, CoilPair, CoilSystem, Interval, InventoryItem, Limits, Obstacle, Pattern, Problem,
     Region2, RobotSlot, Shape, StartRegion, Targets, Workspace,
 };
 use crate::robot::Design;
-use crate::sim::Point;
 use serde::Deserialize;
 use std::collections::HashSet;
 use std::path::Path;

@@ -2,9 +2,10 @@
 
 use super::ranges::{self, MAX_ROBOTS, MAX_ROBOT_STEPS, MAX_STEPS};
 use super::{deserialize, read, Checker, InputError, RawRobot, RobotBody};
+use crate::geometry::Point;
 use crate::motion::{PivotEnd, Primitive, Schedule, TumbleSense};
 use crate::robot::{Design, Robot};
-use crate::sim::{Point, SwarmState};
+use crate::sim::SwarmState;
 use serde::Deserialize;
 use std::collections::HashSet;
 use std::path::Path;

@@ -12,9 +12,10 @@
 
 use super::instance::Instance;
 use super::regions::Box2;
+use crate::geometry::Point;
 use crate::problem::StartRegion;
 use crate::robot::Robot;
-use crate::sim::{heading_vector, Point};
+use crate::sim::heading_vector;
 use crate::solver::{Linear, Program, SolveStatus};
 
 /// The discrete choices: the robot in each slot and the vertex each slot takes.

@@ -1,11 +1,12 @@
 //! A problem lowered for planning: unit pattern, pose bounds, slots, kinds, limits.
 
+use crate::geometry::Point;
 use crate::problem::{
     Assignment, Interval, InventoryItem, Limits, Obstacle, Problem, Region2, RobotSlot,
     StartRegion, Targets, Workspace,
 };
 use crate::robot::Robot;
-use crate::sim::{heading_vector, Point};
+use crate::sim::heading_vector;
 
 /// What the planners work on. Final target of the robot taking vertex k:
 /// `c + M(m) v_k`, with `c` the pattern's final centre and `M(m)` the similarity

@@ -13,9 +13,9 @@ use super::choices::robot_of_kind;
 use super::continuous::{Choice, Continuous, Leg};
 use super::instance::Instance;
 use super::{Candidate, PlanError, Planner};
+use crate::geometry::Point;
 use crate::problem::StartRegion;
 use crate::robot::Robot;
-use crate::sim::Point;
 
 pub struct Leader;
 

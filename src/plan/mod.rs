@@ -14,10 +14,11 @@ pub mod relaxed;
 pub mod synthesis;
 
 use crate::field;
+use crate::geometry::Point;
 use crate::motion::Schedule;
 use crate::problem::Problem;
 use crate::robot::Robot;
-use crate::sim::{Point, SwarmState, Trajectory};
+use crate::sim::{SwarmState, Trajectory};
 use crate::verify::{self, Requirements, Verification, EXACT_TOLERANCE_MM};
 use continuous::{Choice, Continuous};
 use instance::Instance;
@@ -373,10 +374,9 @@ pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
     // Repair: a plan whose split tumbles strayed out of the workspace is planned again with
     // room for them at every tumble leg.
     let strayed = first.status == Status::FailedVerification
-        && first
-            .reason
-            .as_deref()
-            .is_some_and(|r| r.contains("workspace:") || r.contains("obstacle:"));
+        && first.verification.as_ref().is_some_and(|v| {
+            v.broke(verify::ViolationKind::Workspace) || v.broke(verify::ViolationKind::Obstacle)
+        });
     if !strayed {
         return first;
     }
@@ -513,10 +513,7 @@ fn whole_steps(
     let settings = field::FieldSettings::from_limits(&problem.limits);
     let coil = field::coil_schedule(&plan.schedule, plan.heading_deg, &settings, &problem.coils);
     let (status, reason) = if !verification.passed() {
-        (
-            Status::FailedVerification,
-            Some(verification.violations.join("; ")),
-        )
+        (Status::FailedVerification, Some(verification.describe()))
     } else if let Err(e) = &coil {
         (Status::FailedVerification, Some(format!("coils: {e}")))
     } else if exact {

@@ -6,7 +6,7 @@
 //! through the corners of polygons circumscribing the discs.
 
 use crate::geometry::point_segment_distance;
-use crate::sim::Point;
+use crate::geometry::Point;
 use pathfinding::directed::dijkstra::dijkstra;
 
 /// A forbidden disc in A space.

@@ -6,9 +6,9 @@
 //! conservative for other shapes. A leg of motion whose two end stations lie in one region keeps
 //! every robot inside it, since each robot moves along a straight segment.
 
+use crate::geometry::Point;
 use crate::geometry::Polygon;
 use crate::problem::{Obstacle, Workspace};
-use crate::sim::Point;
 
 /// An axis-aligned box.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -15,7 +15,8 @@ use super::choices::{self, assignment_is_free, kind_columns, open_slots};
 use super::continuous::{self, min_radius, start_in_region, Choice, Continuous, EXACT_ERROR_SQ};
 use super::instance::Instance;
 use super::{Candidate, PlanError, Planner};
-use crate::sim::{heading_vector, Point};
+use crate::geometry::Point;
+use crate::sim::heading_vector;
 use crate::solver::{Linear, Program, SolveStatus};
 
 /// Settings of the relaxed planner.
