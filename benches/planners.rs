@@ -15,7 +15,8 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use magswarm::generate::{generate, Kind};
-use magswarm::plan::{planner, solve};
+use magswarm::pipeline::solve;
+use magswarm::plan::planner;
 use std::hint::black_box;
 use std::time::Duration;
 

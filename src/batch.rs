@@ -8,7 +8,7 @@
 
 use crate::export::{self, ExportError, SummaryRow};
 use crate::problem::Problem;
-use crate::{input, plan, report};
+use crate::{input, pipeline, plan, report};
 use std::collections::HashMap;
 use std::path::{Component, Path, PathBuf};
 use thiserror::Error;
@@ -285,7 +285,7 @@ fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome
         };
     };
     let solved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        let report = plan::solve(problem, p.as_ref());
+        let report = pipeline::solve(problem, p.as_ref());
         let exported = match out {
             Some(dir) => {
                 export::write_report_dir(&dir.join(&problem.name).join(&name), problem, &report)
@@ -298,7 +298,7 @@ fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome
         Ok((report, exported)) => {
             let verified = matches!(
                 report.status,
-                plan::Status::Solved | plan::Status::Approximate
+                pipeline::Status::Solved | pipeline::Status::Approximate
             );
             let mut row = SummaryRow::of(&report);
             let mut text = report::text(&report);
@@ -323,7 +323,7 @@ fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome
                 .unwrap_or_else(|| "no message".into());
             let why = format!("the planner panicked: {msg}");
             let mut row = SummaryRow::refused(&problem.name, &name, why.clone());
-            row.status = plan::Status::Failed.as_str().into();
+            row.status = pipeline::Status::Failed.as_str().into();
             Outcome {
                 row,
                 text: format!("{} [{name}]: failed\n  reason: {why}\n", problem.name),

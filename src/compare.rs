@@ -24,7 +24,8 @@
 use crate::generate::{self, to_toml};
 use crate::geometry::Point;
 use crate::geometry::Polygon;
-use crate::plan::{self, Report, Status};
+use crate::pipeline::{self, Report, Status};
+use crate::plan;
 use crate::problem::{Limits, Obstacle, Problem, RobotSlot, Targets};
 use crate::robot::{Design, PAPER_SEPARATIONS_MM};
 use serde::{Deserialize, Serialize};
@@ -684,7 +685,7 @@ fn run_once(
             let clock = Instant::now();
             let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 let p = plan::planner(&name).expect("planner names are checked first");
-                plan::solve(&problem, p.as_ref())
+                pipeline::solve(&problem, p.as_ref())
             }));
             let ms = clock.elapsed().as_secs_f64() * 1e3;
             let outcome = match result {

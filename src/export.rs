@@ -337,7 +337,7 @@ pub struct SummaryRow {
 }
 
 impl SummaryRow {
-    pub fn of(report: &crate::plan::Report) -> SummaryRow {
+    pub fn of(report: &crate::pipeline::Report) -> SummaryRow {
         let v = report.verification.as_ref();
         let finite = |x: f64| x.is_finite().then_some(x);
         SummaryRow {
@@ -390,7 +390,7 @@ pub fn write_summary_csv(out: &mut dyn Write, rows: &[SummaryRow]) -> Result<(),
 pub fn write_report_dir(
     dir: &Path,
     problem: &crate::problem::Problem,
-    report: &crate::plan::Report,
+    report: &crate::pipeline::Report,
 ) -> Result<(), ExportError> {
     let io = |source| ExportError::Io {
         path: dir.to_path_buf(),

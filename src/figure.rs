@@ -9,7 +9,7 @@
 
 use crate::geometry::Point;
 use crate::geometry::{self, Polygon};
-use crate::plan::{Report, Status};
+use crate::pipeline::{Report, Status};
 use crate::problem::{Problem, Targets};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;

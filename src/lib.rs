@@ -16,6 +16,7 @@ pub mod generate;
 pub mod geometry;
 pub mod input;
 pub mod motion;
+pub mod pipeline;
 pub mod plan;
 pub mod problem;
 pub mod report;

@@ -4,6 +4,9 @@ use crate::geometry::Point;
 use crate::geometry::Polygon;
 use crate::robot::Robot;
 
+/// Final error below which a robot counts as on its target (mm).
+pub const EXACT_TOLERANCE_MM: f64 = 1e-6;
+
 /// The rectangular workspace, centred on the origin (mm).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Workspace {

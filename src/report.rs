@@ -1,7 +1,7 @@
 //! Readable summaries of planning reports.
 
 use crate::motion::Primitive;
-use crate::plan::Report;
+use crate::pipeline::Report;
 use std::fmt::Write;
 
 /// A text summary: status, numbers, per-robot lines and the schedule in runs.

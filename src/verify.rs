@@ -10,8 +10,7 @@ use crate::sim::{SimError, Simulator, SwarmState, Trajectory};
 
 /// Samples per step used to verify (the last at the step's end).
 pub const SAMPLES_PER_STEP: usize = 16;
-/// Final error below which a robot counts as on its target (mm).
-pub const EXACT_TOLERANCE_MM: f64 = 1e-6;
+pub use crate::problem::EXACT_TOLERANCE_MM;
 
 /// What the simulated plan did.
 #[derive(Debug, Clone, PartialEq)]

@@ -3,7 +3,8 @@
 //! the generated instances are reproducible.
 
 use magswarm::compare::{self, Aggregate, Instance, InstanceKind, RunRow, Settings};
-use magswarm::plan::{self, Status};
+use magswarm::pipeline::{self, Status};
+use magswarm::plan;
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -63,7 +64,7 @@ fn a_failed_verification_counts_as_unsolved() {
 
     // A report whose verification broke a limit is unsolved even when its status says solved.
     let problem = inst.problem.as_ref().unwrap();
-    let mut report = plan::solve(problem, plan::planner("relaxed").unwrap().as_ref());
+    let mut report = pipeline::solve(problem, plan::planner("relaxed").unwrap().as_ref());
     assert_eq!(report.status, Status::Solved);
     assert!(compare::RunRow::of_report(&inst, "relaxed", 1, &report, 1.0).solved);
     report

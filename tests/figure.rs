@@ -2,7 +2,8 @@
 //! markers for starts, targets and final positions, and a figure even without a plan.
 
 use magswarm::figure::{plan_svg, robot_colour_hex, FigureError, SIZE};
-use magswarm::plan::{self, Report, Status};
+use magswarm::pipeline::{self, Report, Status};
+use magswarm::plan;
 use magswarm::problem::Problem;
 use std::path::Path;
 use std::process::Command;
@@ -62,7 +63,7 @@ fn problem(name: &str, text: &str) -> Problem {
 }
 
 fn solve(problem: &Problem) -> Report {
-    plan::solve(problem, plan::planner("relaxed").unwrap().as_ref())
+    pipeline::solve(problem, plan::planner("relaxed").unwrap().as_ref())
 }
 
 /// The opening tags named `name` (e.g. `polyline`), each as its attribute text.

@@ -443,8 +443,8 @@ fn exact_refuses_swarms_beyond_its_size() {
     toml += &format!("[targets]\npoints_mm = [{}]\n", targets.join(", "));
     let problem = magswarm::input::parse_problem(std::path::Path::new("big.toml"), &toml).unwrap();
     let report =
-        magswarm::plan::solve(&problem, magswarm::plan::planner("exact").unwrap().as_ref());
-    assert_eq!(report.status, magswarm::plan::Status::TooLarge);
+        magswarm::pipeline::solve(&problem, magswarm::plan::planner("exact").unwrap().as_ref());
+    assert_eq!(report.status, magswarm::pipeline::Status::TooLarge);
     assert_eq!(
         report.reason.as_deref(),
         Some("too large for exact (n = 13, limit 12)")

@@ -2,7 +2,8 @@
 //! not on the planner's bookkeeping.
 
 use magswarm::geometry::rectangle;
-use magswarm::plan::{self, Status};
+use magswarm::pipeline::{self, Status};
+use magswarm::plan;
 use magswarm::sim::{Simulator, SwarmState};
 use std::path::Path;
 
@@ -17,7 +18,7 @@ fn load(file: &str) -> magswarm::Problem {
 
 fn check(file: &str) {
     let problem = load(file);
-    let r = plan::solve(&problem, plan::planner("maneuver").unwrap().as_ref());
+    let r = pipeline::solve(&problem, plan::planner("maneuver").unwrap().as_ref());
     assert_eq!(r.status, Status::Solved, "{file}: {:?}", r.reason);
     let plan = r.plan.as_ref().unwrap();
     let start = SwarmState {
@@ -90,7 +91,7 @@ fn reverse_through_channels_of_several_widths() {
 #[test]
 fn too_narrow_a_channel_is_infeasible_with_its_reason() {
     let problem = load("reverse_too_narrow.toml");
-    let r = plan::solve(&problem, plan::planner("maneuver").unwrap().as_ref());
+    let r = pipeline::solve(&problem, plan::planner("maneuver").unwrap().as_ref());
     assert_eq!(r.status, Status::Infeasible);
     let why = r.reason.unwrap();
     assert!(

@@ -1,7 +1,8 @@
 //! The problem library through the planners: every plan checked on its own simulation.
 
 use magswarm::motion::Primitive;
-use magswarm::plan::{self, Report, Status};
+use magswarm::pipeline::{self, Report, Status};
+use magswarm::plan;
 use magswarm::sim::{Simulator, SwarmState};
 use std::path::Path;
 
@@ -12,7 +13,7 @@ fn solve(file: &str, planner: &str) -> Report {
             .join(file),
     )
     .unwrap();
-    plan::solve(&problem, plan::planner(planner).unwrap().as_ref())
+    pipeline::solve(&problem, plan::planner(planner).unwrap().as_ref())
 }
 
 /// Re-simulate the plan independently of the report and check what "solved" claims.

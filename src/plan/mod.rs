@@ -1,6 +1,6 @@
-//! Planning: problem -> instance -> discrete and continuous choices -> whole steps -> verified
-//! plan. Planners differ only in how they make the discrete choices; they share the
-//! continuous solve, the paths, the step synthesis and the verification.
+//! Planning: problem -> instance -> discrete and continuous choices -> whole steps. Planners
+//! differ only in how they make the discrete choices; they share the continuous solve, the
+//! paths and the step synthesis. Verification and reports are the [`crate::pipeline`]'s.
 
 pub mod choices;
 pub mod continuous;
@@ -13,16 +13,13 @@ pub mod regions;
 pub mod relaxed;
 pub mod synthesis;
 
-use crate::field;
 use crate::geometry::Point;
 use crate::motion::Schedule;
-use crate::problem::Problem;
+use crate::problem::EXACT_TOLERANCE_MM;
 use crate::robot::Robot;
-use crate::sim::{SwarmState, Trajectory};
-use crate::verify::{self, Requirements, Verification, EXACT_TOLERANCE_MM};
+use crate::sim::SwarmState;
 use continuous::{Choice, Continuous};
 use instance::Instance;
-use std::time::Instant;
 
 /// What a planner hands on: its discrete choice, the continuous solution, and what it knows
 /// about optimality.
@@ -86,36 +83,6 @@ pub fn planner(name: &str) -> Option<Box<dyn Planner>> {
     }
 }
 
-/// How planning ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Status {
-    /// Verified, every robot within 1e-6 mm of its target.
-    Solved,
-    /// Verified, with the least pattern error found (reported).
-    Approximate,
-    /// No plan: the reason says why.
-    Infeasible,
-    /// A plan was made but its simulation broke a limit.
-    FailedVerification,
-    /// The planner gave up.
-    Failed,
-    /// The problem (or its plan) is larger than the planner or the pipeline takes.
-    TooLarge,
-}
-
-impl Status {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Status::Solved => "solved",
-            Status::Approximate => "approximate",
-            Status::Infeasible => "infeasible",
-            Status::FailedVerification => "failed verification",
-            Status::Failed => "failed",
-            Status::TooLarge => "too large",
-        }
-    }
-}
-
 /// A plan: robots (with their chosen separations), starts, targets and the schedule.
 #[derive(Debug, Clone)]
 pub struct Plan {
@@ -148,82 +115,6 @@ impl Plan {
             prev = w;
         }
         len + self.b.norm()
-    }
-}
-
-/// Everything known about one problem solved by one planner.
-#[derive(Debug, Clone)]
-pub struct Report {
-    pub problem: String,
-    pub planner: String,
-    pub status: Status,
-    pub reason: Option<String>,
-    pub plan: Option<Plan>,
-    pub verification: Option<Verification>,
-    pub trajectory: Option<Trajectory>,
-    /// The coil field and currents that drive the plan (sampled at 100 Hz).
-    pub field: Option<(Vec<field::FieldSample>, Vec<field::CurrentSample>)>,
-    /// Duration (s) for solved plans; RMS pattern error (mm) for approximate ones.
-    pub objective: Option<f64>,
-    /// A lower bound on the objective, where the planner proves one.
-    pub lower_bound: Option<f64>,
-    /// (objective - lower_bound) / objective.
-    pub gap: Option<f64>,
-    pub optimal: bool,
-    pub notes: Vec<String>,
-    /// Planning time (discrete and continuous choices, paths, steps), ms.
-    pub solve_ms: f64,
-}
-
-impl Report {
-    fn without_plan(
-        problem: &str,
-        planner: &str,
-        status: Status,
-        reason: String,
-        solve_ms: f64,
-    ) -> Report {
-        Report {
-            problem: problem.to_string(),
-            planner: planner.to_string(),
-            status,
-            reason: Some(reason),
-            plan: None,
-            verification: None,
-            trajectory: None,
-            field: None,
-            objective: None,
-            lower_bound: None,
-            gap: None,
-            optimal: false,
-            notes: Vec::new(),
-            solve_ms,
-        }
-    }
-
-    /// The report of a planner (or of the step synthesis) that made no plan.
-    fn failed(problem: &str, planner: &str, e: PlanError, solve_ms: f64) -> Report {
-        let (status, why) = match e {
-            PlanError::Infeasible(why) => (Status::Infeasible, why),
-            PlanError::Failed(why) => (Status::Failed, why),
-            PlanError::TooLarge(why) => (Status::TooLarge, why),
-        };
-        Report::without_plan(problem, planner, status, why, solve_ms)
-    }
-
-    /// (pivot steps, tumbles, turns).
-    pub fn counts(&self) -> (usize, usize, usize) {
-        self.plan
-            .as_ref()
-            .map_or((0, 0, 0), |p| p.schedule.counts())
-    }
-
-    pub fn steps(&self) -> usize {
-        self.plan.as_ref().map_or(0, |p| p.schedule.len())
-    }
-
-    pub fn duration_s(&self) -> f64 {
-        self.plan.as_ref().map_or(0.0, |p| p.schedule.duration_s())
     }
 }
 
@@ -366,194 +257,4 @@ pub fn precheck(inst: &Instance) -> Option<String> {
         }
     }
     None
-}
-
-/// Plan `problem` with `planner`, then verify by simulation.
-pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
-    let first = solve_with_room(problem, planner, 0.0);
-    // Repair: a plan whose split tumbles strayed out of the workspace is planned again with
-    // room for them at every tumble leg.
-    let strayed = first.status == Status::FailedVerification
-        && first.verification.as_ref().is_some_and(|v| {
-            v.broke(verify::ViolationKind::Workspace) || v.broke(verify::ViolationKind::Obstacle)
-        });
-    if !strayed {
-        return first;
-    }
-    let mut second = solve_with_room(problem, planner, 0.5);
-    second.solve_ms += first.solve_ms;
-    if matches!(second.status, Status::Solved | Status::Approximate) {
-        second.notes.push(
-            "re-planned with room for split tumbles after the first plan left the workspace".into(),
-        );
-        second
-    } else {
-        first
-    }
-}
-
-fn solve_with_room(problem: &Problem, planner: &dyn Planner, tumble_room: f64) -> Report {
-    let clock = Instant::now();
-    let mut inst = Instance::new(problem);
-    inst.tumble_room = tumble_room;
-    let name = planner.name();
-    let ms = |c: &Instant| c.elapsed().as_secs_f64() * 1e3;
-    if let Some(why) = precheck(&inst) {
-        return Report::without_plan(&problem.name, name, Status::Infeasible, why, ms(&clock));
-    }
-    let cand = match planner.plan(&inst) {
-        Ok(c) => c,
-        Err(e) => return Report::failed(&problem.name, name, e, ms(&clock)),
-    };
-    // The planner's choice and its runners-up: each in whole steps and verified; the best
-    // verified plan wins (step rounding and turns can reorder them).
-    let mut options = vec![cand.clone()];
-    for (choice, continuous) in cand.alternatives.iter().cloned() {
-        options.push(Candidate {
-            choice,
-            continuous,
-            optimal: false,
-            alternatives: Vec::new(),
-            ..cand.clone()
-        });
-    }
-    let rank = |r: &Report| match r.status {
-        Status::Solved => 0,
-        Status::Approximate => 1,
-        Status::FailedVerification => 2,
-        _ => 3,
-    };
-    let mut best: Option<(usize, Report)> = None;
-    for (k, option) in options.iter().enumerate() {
-        let r = whole_steps(problem, &inst, name, option, ms(&clock));
-        let wins = best.as_ref().is_none_or(|(_, b)| {
-            (rank(&r), r.objective.unwrap_or(f64::INFINITY))
-                < (rank(b), b.objective.unwrap_or(f64::INFINITY) - 1e-9)
-        });
-        if wins {
-            best = Some((k, r));
-        }
-    }
-    let (k, mut report) = best.expect("the planner's own choice");
-    if k > 0 {
-        report.notes.push(format!(
-            "runner-up {k} of {} in the continuous model made the best whole-step plan",
-            options.len() - 1
-        ));
-    }
-    report.solve_ms = ms(&clock);
-    report
-}
-
-/// Whole steps, verification and report for one candidate.
-fn whole_steps(
-    problem: &Problem,
-    inst: &Instance,
-    name: &str,
-    cand: &Candidate,
-    solve_ms: f64,
-) -> Report {
-    let plan = match build_plan(inst, cand) {
-        Ok(p) => p,
-        Err(e) => return Report::failed(&problem.name, name, e, solve_ms),
-    };
-    let robot_steps = plan.robots.len().saturating_mul(plan.schedule.len());
-    if robot_steps > MAX_PLAN_ROBOT_STEPS {
-        return Report::without_plan(
-            &problem.name,
-            name,
-            Status::TooLarge,
-            format!(
-                "the plan has {} steps for {} robots ({robot_steps} robot-steps), more than the {MAX_PLAN_ROBOT_STEPS} verified and exported",
-                plan.schedule.len(),
-                plan.robots.len()
-            ),
-            solve_ms,
-        );
-    }
-    let planned_error = cand
-        .continuous
-        .errors
-        .iter()
-        .map(|e| e.norm())
-        .fold(0.0, f64::max);
-    let exact = cand.continuous.error_sq == 0.0;
-    let req = Requirements {
-        workspace: problem.workspace,
-        obstacles: &problem.obstacles,
-        limits: problem.limits,
-        start_region: problem
-            .start_region
-            .map(|r| (r, problem.slots.iter().map(|s| s.start.is_none()).collect())),
-        error_tolerance_mm: if exact {
-            EXACT_TOLERANCE_MM
-        } else {
-            planned_error + EXACT_TOLERANCE_MM
-        },
-    };
-    let (verification, trajectory) = match verify::verify(
-        &plan.robots,
-        &plan.start_state(),
-        &plan.targets,
-        &plan.schedule,
-        &req,
-    ) {
-        Ok(v) => v,
-        Err(e) => {
-            return Report::without_plan(
-                &problem.name,
-                name,
-                Status::Failed,
-                format!("simulation: {e}"),
-                solve_ms,
-            )
-        }
-    };
-    // The field that drives the plan, within the coils' current limit.
-    let settings = field::FieldSettings::from_limits(&problem.limits);
-    let coil = field::coil_schedule(&plan.schedule, plan.heading_deg, &settings, &problem.coils);
-    let (status, reason) = if !verification.passed() {
-        (Status::FailedVerification, Some(verification.describe()))
-    } else if let Err(e) = &coil {
-        (Status::FailedVerification, Some(format!("coils: {e}")))
-    } else if exact {
-        (Status::Solved, None)
-    } else {
-        (Status::Approximate, Some(format!("targets out of exact reach: least pattern error {planned_error:.4} mm (max over robots)")))
-    };
-    let n = plan.robots.len() as f64;
-    let rms = (cand.continuous.error_sq / n).sqrt();
-    let (objective, lower_bound) = if exact {
-        let duration = plan.schedule.duration_s();
-        (
-            duration,
-            cand.lower_bound
-                .map(|steps| steps / problem.limits.step_rate_hz),
-        )
-    } else {
-        (rms, cand.lower_bound.map(|sq| (sq / n).sqrt()))
-    };
-    let gap = lower_bound.map(|lb| {
-        if objective > 0.0 {
-            ((objective - lb) / objective).max(0.0)
-        } else {
-            0.0
-        }
-    });
-    Report {
-        problem: problem.name.clone(),
-        planner: name.to_string(),
-        status,
-        reason,
-        plan: Some(plan),
-        verification: Some(verification),
-        trajectory: Some(trajectory),
-        field: coil.ok(),
-        objective: Some(objective),
-        lower_bound,
-        gap,
-        optimal: cand.optimal,
-        notes: cand.notes.clone(),
-        solve_ms,
-    }
 }
