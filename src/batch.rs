@@ -8,6 +8,7 @@
 
 use crate::export::{self, ExportError, SummaryRow};
 use crate::problem::Problem;
+use crate::status::Status;
 use crate::{input, pipeline, plan, report};
 use std::collections::HashMap;
 use std::path::{Component, Path, PathBuf};
@@ -82,7 +83,8 @@ pub struct Outcome {
     pub row: SummaryRow,
     /// The readable report.
     pub text: String,
-    /// Verified (solved or approximate) and, with an output folder, exported.
+    /// Verified (solved or approximate) and, with an output folder, exported. Whether that was
+    /// expected is the row's `as_expected`.
     pub solved: bool,
     /// Why the plan's files could not be written, if they could not.
     pub export_error: Option<String>,
@@ -99,6 +101,11 @@ pub struct Batch {
 impl Batch {
     pub fn unsolved(&self) -> usize {
         self.outcomes.iter().filter(|o| !o.solved).count()
+    }
+
+    /// Rows whose status differs from what their file expects (refused files included).
+    pub fn surprises(&self) -> usize {
+        self.outcomes.iter().filter(|o| !o.row.as_expected).count()
     }
 
     pub fn export_failures(&self) -> usize {
@@ -259,7 +266,6 @@ fn is_one_component(name: &str) -> bool {
 }
 
 fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome {
-    let out = settings.out.as_deref();
     let problem = match entry {
         Entry::Ready(p) => p,
         Entry::Refused(name, why) => {
@@ -275,10 +281,26 @@ fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome
         .or(problem.planner.as_deref())
         .unwrap_or(DEFAULT_PLANNER)
         .to_string();
-    let Some(p) = (settings.lookup)(&name) else {
+    let mut outcome = solve_one(problem, &name, settings);
+    let expected = problem.expect.of(&name);
+    let row = &mut outcome.row;
+    row.expected = Some(expected);
+    row.as_expected = row.status == expected || row.status == Status::NotApplicable;
+    if !row.as_expected {
+        outcome.text.push_str(&format!(
+            "  surprise: expected {expected} (the file's [expect]), got {}\n",
+            row.status
+        ));
+    }
+    outcome
+}
+
+/// Plan, verify and export one problem with the planner `name`, catching a panic.
+fn solve_one(problem: &Problem, name: &str, settings: &Settings) -> Outcome {
+    let Some(p) = (settings.lookup)(name) else {
         let why = format!("planner: unknown planner '{name}' (the file's `planner`)");
         return Outcome {
-            row: SummaryRow::refused(&problem.name, &name, why.clone()),
+            row: SummaryRow::refused(&problem.name, name, why.clone()),
             text: format!("{} [{name}]: {why}\n", problem.name),
             solved: false,
             export_error: None,
@@ -286,9 +308,9 @@ fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome
     };
     let solved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let report = pipeline::solve(problem, p.as_ref());
-        let exported = match out {
+        let exported = match &settings.out {
             Some(dir) => {
-                export::write_report_dir(&dir.join(&problem.name).join(&name), problem, &report)
+                export::write_report_dir(&dir.join(&problem.name).join(name), problem, &report)
             }
             None => Ok(()),
         };
@@ -296,22 +318,18 @@ fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome
     }));
     match solved {
         Ok((report, exported)) => {
-            let verified = matches!(
-                report.status,
-                pipeline::Status::Solved | pipeline::Status::Approximate
-            );
             let mut row = SummaryRow::of(&report);
             let mut text = report::text(&report);
             let export_error = exported.err().map(|e| e.to_string());
             if let Some(why) = &export_error {
-                row.status = EXPORT_FAILED.into();
+                row.status = Status::ExportFailed;
                 row.reason = format!("export: {why}");
                 text.push_str(&format!("  export failed: {why}\n"));
             }
             Outcome {
                 row,
                 text,
-                solved: verified && export_error.is_none(),
+                solved: report.status.verified() && export_error.is_none(),
                 export_error,
             }
         }
@@ -322,8 +340,8 @@ fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "no message".into());
             let why = format!("the planner panicked: {msg}");
-            let mut row = SummaryRow::refused(&problem.name, &name, why.clone());
-            row.status = pipeline::Status::Failed.as_str().into();
+            let mut row = SummaryRow::refused(&problem.name, name, why.clone());
+            row.status = Status::Failed;
             Outcome {
                 row,
                 text: format!("{} [{name}]: failed\n  reason: {why}\n", problem.name),
@@ -333,9 +351,6 @@ fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome
         }
     }
 }
-
-/// Status of a summary row whose plan's files could not be written.
-pub const EXPORT_FAILED: &str = "export failed";
 
 #[cfg(test)]
 mod tests {

@@ -235,6 +235,7 @@ fn reverse(seed: u64) -> Problem {
             ..Limits::default()
         },
         coils: Default::default(),
+        expect: Default::default(),
     }
 }
 
@@ -834,6 +835,8 @@ pub struct Aggregate {
     pub infeasible: usize,
     pub failed_verification: usize,
     pub failed: usize,
+    pub too_large: usize,
+    pub not_applicable: usize,
     pub timeout: usize,
     pub panic: usize,
     pub invalid: usize,
@@ -903,6 +906,8 @@ pub fn aggregate_one(scope: &str, planner: &str, rows: &[&RunRow]) -> Aggregate 
         infeasible: count(Status::Infeasible.as_str()),
         failed_verification: count(Status::FailedVerification.as_str()),
         failed: count(Status::Failed.as_str()),
+        too_large: count(Status::TooLarge.as_str()),
+        not_applicable: count(Status::NotApplicable.as_str()),
         timeout: count(TIMEOUT),
         panic: count(PANIC),
         invalid: count(INVALID),

@@ -313,7 +313,12 @@ pub fn write_field_csv(
 pub struct SummaryRow {
     pub problem: String,
     pub planner: String,
-    pub status: String,
+    pub status: crate::status::Status,
+    /// What the problem file's `[expect]` says (solved when it says nothing); empty for a
+    /// refused file.
+    pub expected: Option<crate::status::Status>,
+    /// Whether `status` is `expected` (a `not applicable` planner is never a surprise).
+    pub as_expected: bool,
     pub robots: usize,
     pub steps: usize,
     #[serde(serialize_with = "finite")]
@@ -343,7 +348,9 @@ impl SummaryRow {
         SummaryRow {
             problem: report.problem.clone(),
             planner: report.planner.clone(),
-            status: report.status.as_str().to_string(),
+            status: report.status,
+            expected: None,
+            as_expected: false,
             robots: report.plan.as_ref().map_or(0, |p| p.robots.len()),
             steps: report.steps(),
             duration_s: report.duration_s(),
@@ -364,18 +371,9 @@ impl SummaryRow {
         SummaryRow {
             problem: problem.into(),
             planner: planner.into(),
-            status: "invalid".into(),
-            robots: 0,
-            steps: 0,
-            duration_s: 0.0,
-            max_error_mm: None,
-            min_clearance_mm: None,
-            objective: None,
-            lower_bound: None,
-            solve_ms: 0.0,
-            min_robot_distance_mm: None,
-            gap: None,
+            status: crate::status::Status::Invalid,
             reason,
+            ..Default::default()
         }
     }
 }
@@ -384,6 +382,14 @@ impl SummaryRow {
 pub fn write_summary_csv(out: &mut dyn Write, rows: &[SummaryRow]) -> Result<(), csv::Error> {
     write_rows(out, rows.iter().cloned())
 }
+
+/// The CSV files of a plan's folder.
+pub const PLAN_FILES: [&str; 4] = [
+    "assignment.csv",
+    "schedule.csv",
+    "trajectory.csv",
+    "field.csv",
+];
 
 /// Write every output of one report into `dir`: assignment, schedule, field, trajectory (when
 /// there is a plan) and the figure (always). Each file is written whole or not at all.
@@ -397,18 +403,35 @@ pub fn write_report_dir(
         source,
     };
     std::fs::create_dir_all(dir).map_err(io)?;
+    let mut written = Vec::new();
     if let (Some(plan), Some(v)) = (&report.plan, &report.verification) {
         write_csv_file(&dir.join("assignment.csv"), |w| {
             write_assignment_csv(w, plan, v)
         })?;
         write_csv_file(&dir.join("schedule.csv"), |w| write_schedule_csv(w, plan))?;
+        written.extend(["assignment.csv", "schedule.csv"]);
         if let Some(t) = &report.trajectory {
             write_csv_file(&dir.join("trajectory.csv"), |w| {
                 write_trajectory_csv(w, &plan.robots, t)
             })?;
+            written.push("trajectory.csv");
         }
         if let Some((f, c)) = &report.field {
             write_csv_file(&dir.join("field.csv"), |w| write_field_csv(w, f, c))?;
+            written.push("field.csv");
+        }
+    }
+    // A plan file of an earlier run that this report has no plan for would be read as this
+    // report's: remove it.
+    for stale in PLAN_FILES.iter().filter(|f| !written.contains(f)) {
+        match std::fs::remove_file(dir.join(stale)) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(ExportError::Io {
+                    path: dir.join(stale),
+                    source: e,
+                })
+            }
+            _ => {}
         }
     }
     let svg = crate::figure::plan_svg(problem, report).map_err(|e| ExportError::Io {

@@ -290,6 +290,7 @@ fn base_problem(name: String, description: String) -> Problem {
         obstacles: Vec::new(),
         limits: Limits::default(),
         coils: CoilSystem::paper(),
+        expect: Default::default(),
     }
 }
 

@@ -23,6 +23,7 @@ pub mod report;
 pub mod robot;
 pub mod sim;
 pub mod solver;
+pub mod status;
 pub mod verify;
 
 pub use geometry::Point;

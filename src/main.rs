@@ -37,7 +37,8 @@ enum Command {
         samples_per_step: u32,
     },
     /// Plan problem files (or folders of them), verify every plan by simulation, and with
-    /// --out write each plan's CSV files and figure plus summary.csv.
+    /// --out write each plan's CSV files and figure plus summary.csv. Exits 0 when every result
+    /// is what its file's `[expect]` says (default: solved), 1 on a surprise.
     Solve {
         /// Problem files or folders.
         #[arg(required = true)]
@@ -141,8 +142,8 @@ enum Failure {
     Usage(String),
     #[error("{0} of {1} files refused")]
     Refused(usize, usize),
-    #[error("{0} of {1} problems not solved")]
-    Unsolved(usize, usize),
+    #[error("{0} of {1} results not as their files expect (summary.csv: as_expected)")]
+    Surprises(usize, usize),
     #[error("{0}")]
     Nothing(String),
     #[error("{0}")]
@@ -154,7 +155,9 @@ enum Failure {
 fn exit_code(failure: &Failure) -> u8 {
     use batch::BatchError;
     match failure {
-        Failure::Input(_) | Failure::Refused(..) | Failure::Unsolved(..) | Failure::Nothing(_) => 1,
+        Failure::Input(_) | Failure::Refused(..) | Failure::Surprises(..) | Failure::Nothing(_) => {
+            1
+        }
         Failure::Usage(_)
         | Failure::Batch(BatchError::List { .. })
         | Failure::Batch(BatchError::UnknownPlanner(_))
@@ -302,8 +305,17 @@ fn solve(
         } else {
             let r = &o.row;
             println!(
-                "{} [{}]: {} ({} steps, {:.1} s)",
-                r.problem, r.planner, r.status, r.steps, r.duration_s
+                "{} [{}]: {} ({} steps, {:.1} s){}",
+                r.problem,
+                r.planner,
+                r.status,
+                r.steps,
+                r.duration_s,
+                if r.as_expected {
+                    ""
+                } else {
+                    ", not as expected"
+                }
             );
         }
         if let Some(why) = &o.export_error {
@@ -317,11 +329,16 @@ fn solve(
         eprintln!("wrote {}", path.display());
     }
     let total = result.outcomes.len();
+    eprintln!(
+        "{} of {total} verified, {} as their files expect",
+        total - result.unsolved(),
+        total - result.surprises()
+    );
     if result.export_failures() > 0 {
         return Err(Failure::ExportFailed(result.export_failures(), total));
     }
-    if result.unsolved() > 0 {
-        return Err(Failure::Unsolved(result.unsolved(), total));
+    if result.surprises() > 0 {
+        return Err(Failure::Surprises(result.surprises(), total));
     }
     Ok(())
 }

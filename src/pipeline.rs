@@ -12,35 +12,7 @@ use crate::sim::Trajectory;
 use crate::verify::{self, Requirements, Verification};
 use std::time::Instant;
 
-/// How planning ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Status {
-    /// Verified, every robot within 1e-6 mm of its target.
-    Solved,
-    /// Verified, with the least pattern error found (reported).
-    Approximate,
-    /// No plan: the reason says why.
-    Infeasible,
-    /// A plan was made but its simulation broke a limit.
-    FailedVerification,
-    /// The planner gave up.
-    Failed,
-    /// The problem (or its plan) is larger than the planner or the pipeline takes.
-    TooLarge,
-}
-
-impl Status {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Status::Solved => "solved",
-            Status::Approximate => "approximate",
-            Status::Infeasible => "infeasible",
-            Status::FailedVerification => "failed verification",
-            Status::Failed => "failed",
-            Status::TooLarge => "too large",
-        }
-    }
-}
+pub use crate::status::Status;
 
 /// Everything known about one problem solved by one planner.
 #[derive(Debug, Clone)]
@@ -120,6 +92,15 @@ impl Report {
 
 /// Plan `problem` with `planner`, then verify by simulation.
 pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
+    if let Some(why) = planner.not_applicable(problem) {
+        return Report::without_plan(
+            &problem.name,
+            planner.name(),
+            Status::NotApplicable,
+            why,
+            0.0,
+        );
+    }
     let first = solve_with_room(problem, planner, 0.0);
     // Repair: a plan whose split tumbles strayed out of the workspace is planned again with
     // room for them at every tumble leg.

@@ -3,6 +3,7 @@
 use crate::geometry::Point;
 use crate::geometry::Polygon;
 use crate::robot::Robot;
+use crate::status::Status;
 
 /// Final error below which a robot counts as on its target (mm).
 pub const EXACT_TOLERANCE_MM: f64 = 1e-6;
@@ -303,6 +304,29 @@ pub struct Problem {
     pub obstacles: Vec<Obstacle>,
     pub limits: Limits,
     pub coils: CoilSystem,
+    /// What the file says its planners give (`[expect]`).
+    pub expect: Expectation,
+}
+
+/// What a problem's file says each planner gives: the outcome a batch checks against, so that a
+/// problem built to be infeasible, or a baseline that falls short, is no surprise.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Expectation {
+    /// For every planner not named in `by_planner`; none: solved.
+    pub all: Option<Status>,
+    pub by_planner: Vec<(String, Status)>,
+}
+
+impl Expectation {
+    /// The status expected of `planner`.
+    pub fn of(&self, planner: &str) -> Status {
+        self.by_planner
+            .iter()
+            .find(|(p, _)| p == planner)
+            .map(|(_, s)| *s)
+            .or(self.all)
+            .unwrap_or(Status::Solved)
+    }
 }
 
 impl Problem {

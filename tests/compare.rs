@@ -314,6 +314,8 @@ fn the_aggregates_match_the_rows() {
                 + a.infeasible
                 + a.failed_verification
                 + a.failed
+                + a.too_large
+                + a.not_applicable
                 + a.timeout
                 + a.panic
                 + a.invalid,

@@ -464,7 +464,7 @@ fn obstacles_are_filled_polygons() {
          [[obstacle]]\nname = \"wall\"\nvertices_mm = [[-50, 0], [-40, 0], [-40, 5], [-50, 5]]\n"
     );
     let problem = problem("obstacles.toml", &text);
-    let report = solve(&problem);
+    let report = pipeline::solve(&problem, plan::planner("maneuver").unwrap().as_ref());
     assert!(report.plan.is_some(), "{:?}", report.reason);
     let svg = plan_svg(&problem, &report).unwrap();
     assert_well_formed(&svg);

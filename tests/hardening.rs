@@ -4,8 +4,11 @@
 
 use crate::util::{col, read_csv, text, Dir};
 
+/// The library's two-robot problem without its `[expect]` table (every planner: solved).
 fn two_robots() -> String {
-    Dir::library("two_robots.toml")
+    let text = Dir::library("two_robots.toml");
+    let end = text.find("\n[expect]").unwrap_or(text.len());
+    text[..end].to_string()
 }
 
 /// `two_robots.toml` with a top-level `name`.
@@ -484,12 +487,49 @@ fn a_planner_panic_fails_its_row_and_the_batch_goes_on() {
     assert_eq!(batch.outcomes.len(), 4);
     for o in &batch.outcomes {
         if o.row.planner == "boom" {
-            assert_eq!(o.row.status, "failed");
+            assert_eq!(o.row.status, magswarm::status::Status::Failed);
             assert!(o.row.reason.contains("boom on purpose"), "{}", o.row.reason);
         } else {
-            assert_eq!(o.row.status, "solved");
+            assert_eq!(o.row.status, magswarm::status::Status::Solved);
         }
     }
     let (_, rows) = read_csv(&dir.path().join("out/summary.csv"));
     assert_eq!(rows.len(), 4);
+}
+
+#[test]
+fn the_library_is_as_its_files_expect_and_a_surprise_exits_1() {
+    let dir = Dir::new();
+    let library = crate::util::root().join("problems");
+    let out = dir.run(&[
+        "solve",
+        library.to_str().unwrap(),
+        "--planner",
+        "relaxed,exact,leader,maneuver",
+        "--format",
+        "brief",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stdout));
+    assert!(!text(&out.stdout).contains("not as expected"));
+    // A problem said to be infeasible that solves is a surprise.
+    let wrong = two_robots() + "\n[expect]\nstatus = \"infeasible\"\n";
+    dir.write("wrong.toml", &wrong);
+    let out = dir.run(&["solve", "wrong.toml", "--out", "out"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stdout).contains("surprise: expected infeasible"));
+    let (h, rows) = read_csv(&dir.path().join("out/summary.csv"));
+    assert_eq!(&rows[0][col(&h, "expected")], "infeasible");
+    assert_eq!(&rows[0][col(&h, "as_expected")], "false");
+    // Unknown words and keys are refused.
+    dir.write(
+        "typo.toml",
+        &(two_robots() + "\n[expect]\nleadr = \"solved\"\n"),
+    );
+    let out = dir.run(&["check", "typo.toml"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains("expect.leadr"));
+    // Usage errors exit 2.
+    let out = dir.run(&["solve", "wrong.toml", "--planner", "nope"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("unknown planner 'nope'"));
 }

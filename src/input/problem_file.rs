@@ -5,10 +5,11 @@ use super::{deserialize, read, Checker, InputError, OneOrMany, RawRobot, RobotBo
 use crate::geometry::Point;
 use crate::geometry::Polygon;
 use crate::problem::{
-    Assignment, CoilPair, CoilSystem, Interval, InventoryItem, Limits, Obstacle, Pattern, Problem,
-    Region2, RobotSlot, Shape, StartRegion, Targets, Workspace,
+    Assignment, CoilPair, CoilSystem, Expectation, Interval, InventoryItem, Limits, Obstacle,
+    Pattern, Problem, Region2, RobotSlot, Shape, StartRegion, Targets, Workspace,
 };
 use crate::robot::Design;
+use crate::status::Status;
 use serde::Deserialize;
 use std::collections::HashSet;
 use std::path::Path;
@@ -34,6 +35,7 @@ struct RawProblem {
     limits: RawLimits,
     #[serde(default)]
     coils: RawCoils,
+    expect: Option<std::collections::BTreeMap<String, Status>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -312,6 +314,7 @@ fn convert(check: &mut Checker, raw: RawProblem, stem: String) -> Option<Problem
             "some robots have no start_mm, so a start region is needed to design their starts",
         );
     }
+    let expect = expectation(check, raw.expect.as_ref());
     if let Some(planner) = &raw.planner {
         if planner.trim().is_empty() {
             check.fail("planner", "must name a planner");
@@ -339,7 +342,32 @@ fn convert(check: &mut Checker, raw: RawProblem, stem: String) -> Option<Problem
         obstacles,
         limits: limits?,
         coils: coils?,
+        expect,
     })
+}
+
+/// `[expect]`: `status` for every planner, or a planner's name for that planner.
+fn expectation(
+    check: &mut Checker,
+    raw: Option<&std::collections::BTreeMap<String, Status>>,
+) -> Expectation {
+    let mut out = Expectation::default();
+    for (key, &status) in raw.into_iter().flatten() {
+        if key == "status" {
+            out.all = Some(status);
+        } else if crate::plan::PLANNERS.contains(&key.as_str()) {
+            out.by_planner.push((key.clone(), status));
+        } else {
+            check.fail(
+                format!("expect.{key}"),
+                format!(
+                    "is neither `status` nor a planner ({})",
+                    crate::plan::PLANNERS.join(", ")
+                ),
+            );
+        }
+    }
+    out
 }
 
 /// Refuse a place outside the workspace or inside an obstacle.

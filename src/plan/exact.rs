@@ -145,6 +145,10 @@ impl Planner for Exact {
         "exact"
     }
 
+    fn not_applicable(&self, problem: &crate::problem::Problem) -> Option<String> {
+        super::ignores_obstacles(problem)
+    }
+
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
         if inst.n() > self.max_robots {
             return Err(PlanError::TooLarge(format!(

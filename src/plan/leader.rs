@@ -24,6 +24,10 @@ impl Planner for Leader {
         "leader"
     }
 
+    fn not_applicable(&self, problem: &crate::problem::Problem) -> Option<String> {
+        super::ignores_obstacles(problem)
+    }
+
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
         let n = inst.n();
         let mid = |i: crate::problem::Interval| 0.5 * (i.min + i.max);

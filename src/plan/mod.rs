@@ -63,6 +63,12 @@ impl From<continuous::ContinuousFailure> for PlanError {
 pub trait Planner: Sync {
     fn name(&self) -> &'static str;
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError>;
+
+    /// Why this planner does not take `problem`, if it does not: it is then not run, and the
+    /// report says `not applicable`.
+    fn not_applicable(&self, _problem: &crate::problem::Problem) -> Option<String> {
+        None
+    }
 }
 
 /// Most robot-steps (robots x primitives) of a plan that is verified and exported; larger plans
@@ -121,6 +127,16 @@ impl Plan {
 /// A leg that moves no robot farther than this (mm) is solver noise: a tenth of the exactness
 /// tolerance.
 const NOISE_MM: f64 = EXACT_TOLERANCE_MM / 10.0;
+
+/// The reason of planners that plan without obstacles, for a problem that has some.
+pub(crate) fn ignores_obstacles(problem: &crate::problem::Problem) -> Option<String> {
+    (!problem.obstacles.is_empty()).then(|| {
+        format!(
+            "this planner plans without obstacles and the problem has {} (the maneuver planner plans around them)",
+            problem.obstacles.len()
+        )
+    })
+}
 
 /// Turn a candidate into whole steps, leg by leg: pivot walks around the forbidden discs of
 /// robot pairs, tumbles split over at most two headings.

@@ -782,6 +782,10 @@ impl Planner for Relaxed {
         "relaxed"
     }
 
+    fn not_applicable(&self, problem: &crate::problem::Problem) -> Option<String> {
+        super::ignores_obstacles(problem)
+    }
+
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
         let n = inst.n();
         let open = open_slots(inst);
