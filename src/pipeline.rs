@@ -250,7 +250,13 @@ fn whole_steps(
     } else if exact {
         (Status::Solved, None)
     } else {
-        (Status::Approximate, Some(format!("targets out of exact reach: least pattern error {planned_error:.4} mm (max over robots)")))
+        // Only a planner that searched every choice may say the targets are out of reach.
+        let why = if cand.optimal {
+            format!("targets out of exact reach: least pattern error {planned_error:.4} mm (max over robots)")
+        } else {
+            format!("pattern error {planned_error:.4} mm (max over robots); this planner does not decide whether the targets are exactly reachable")
+        };
+        (Status::Approximate, Some(why))
     };
     let n = plan.robots.len() as f64;
     let rms = (cand.continuous.error_sq / n).sqrt();

@@ -34,6 +34,29 @@ pub struct Solution {
     pub detail: String,
 }
 
+/// How Clarabel is run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverSettings {
+    /// Interior-point iterations before giving up. Default 200.
+    pub max_iter: u32,
+    /// Wall-time limit of one solve (s); none (the default): no limit. A solve that reaches it
+    /// ends `Failed` with detail `MaxTime`.
+    pub time_limit_s: Option<f64>,
+    /// Clarabel's KKT solver: `"auto"` (the default: QDLDL for small systems, faer's
+    /// supernodal LDL for large ones), `"qdldl"` or `"faer"`.
+    pub direct_solve_method: &'static str,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings {
+            max_iter: 200,
+            time_limit_s: None,
+            direct_solve_method: "auto",
+        }
+    }
+}
+
 /// A conic program under construction.
 #[derive(Debug, Clone, Default)]
 pub struct Program {
@@ -107,8 +130,13 @@ impl Program {
         self.soc.push(block);
     }
 
-    /// Solve with Clarabel (quiet; faer's sparse LDL for large systems, QDLDL for small).
+    /// Solve with Clarabel and the default settings.
     pub fn solve(&self) -> Solution {
+        self.solve_with(&SolverSettings::default())
+    }
+
+    /// Solve with Clarabel (quiet) and `settings`.
+    pub fn solve_with(&self, settings: &SolverSettings) -> Solution {
         let n = self.vars;
         let (mut rows, mut cols, mut vals, mut b) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -161,8 +189,9 @@ impl Program {
         let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
-            .max_iter(200)
-            .direct_solve_method(if n > 400 { "faer" } else { "qdldl" }.to_string())
+            .max_iter(settings.max_iter)
+            .time_limit(settings.time_limit_s.unwrap_or(f64::INFINITY))
+            .direct_solve_method(settings.direct_solve_method.to_string())
             .build();
         let failed = |detail: String| Solution {
             status: SolveStatus::Failed,

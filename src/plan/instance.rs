@@ -35,6 +35,9 @@ pub struct Instance {
     /// split tumble leg strays up to about half a tumble from its chord. Zero at first; the
     /// repair after a failed verification raises it.
     pub tumble_room: f64,
+    /// When planning must stop (the budget); none: no limit. It reaches every conic solve as
+    /// Clarabel's time limit, and the planners' searches stop at it.
+    pub deadline: Option<std::time::Instant>,
 }
 
 fn clip(range: Interval, half: f64) -> Interval {
@@ -45,6 +48,24 @@ fn clip(range: Interval, half: f64) -> Interval {
 }
 
 impl Instance {
+    /// Whether the budget is spent.
+    pub fn out_of_time(&self) -> bool {
+        self.deadline
+            .is_some_and(|d| std::time::Instant::now() >= d)
+    }
+
+    /// Solver settings within what is left of the budget.
+    pub fn solver_settings(&self) -> crate::solver::SolverSettings {
+        crate::solver::SolverSettings {
+            time_limit_s: self.deadline.map(|d| {
+                d.saturating_duration_since(std::time::Instant::now())
+                    .as_secs_f64()
+                    .max(1e-3)
+            }),
+            ..Default::default()
+        }
+    }
+
     pub fn new(problem: &Problem) -> Self {
         let ws = problem.workspace;
         let within = |r: Region2| Region2 {
@@ -99,6 +120,7 @@ impl Instance {
             heading_deg: problem.heading_deg,
             obstacles: problem.obstacles.clone(),
             tumble_room: 0.0,
+            deadline: None,
         }
     }
 

@@ -359,7 +359,7 @@ fn relax(
             pivot.clear();
         }
     }
-    let sol = prog.solve();
+    let sol = prog.solve_with(&inst.solver_settings());
     if sol.status != SolveStatus::Solved {
         return None;
     }
