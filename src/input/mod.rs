@@ -1,16 +1,20 @@
 //! Reading problem and schedule files (TOML), with errors that name the file and the field.
 
 mod problem_file;
+mod problem_writer;
 pub mod ranges;
 mod schedule_file;
 
-pub use problem_file::{load_problem, parse_problem, problem_name_problem, RESERVED_NAMES};
+pub use problem_file::{
+    load_problem, parse_problem, problem_name_problem, RESERVED_NAMES, UNBOUNDED_MM,
+};
+pub use problem_writer::to_toml;
 pub use schedule_file::{load_schedule, parse_schedule, ScheduleFile};
 
 use crate::geometry::Point;
 use crate::robot::{Design, Footprint, Robot, DEFAULT_WIDTH_MM};
 use serde::de::DeserializeOwned;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -310,7 +314,7 @@ impl Checker {
 }
 
 /// A number or a list of numbers (one per pivot mode).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(
     untagged,
     expecting = "a pivot separation in mm, or a list of them (one per pivot mode)"
@@ -330,15 +334,21 @@ impl OneOrMany {
 }
 
 /// A robot as files describe it; missing values come from its design.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
 pub(crate) struct RawRobot {
     pub name: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub design: Option<Design>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub pivot_separation_mm: Option<OneOrMany>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub tumble_length_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub length_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub width_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub start_mm: Option<[f64; 2]>,
 }
 

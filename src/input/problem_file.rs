@@ -9,38 +9,42 @@ use crate::problem::{
     Region2, RobotSlot, Shape, StartRegion, Targets, Workspace,
 };
 use crate::robot::Design;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
 use std::path::Path;
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
-struct RawProblem {
+pub(super) struct RawProblem {
     #[serde(rename = "format")]
-    _format: u32,
-    name: Option<String>,
+    pub(super) _format: u32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) name: Option<String>,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub(super) description: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) planner: Option<String>,
     #[serde(default)]
-    description: String,
-    planner: Option<String>,
+    pub(super) workspace: RawWorkspace,
+    pub(super) swarm: RawSwarm,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) start_region: Option<RawStartRegion>,
+    pub(super) targets: RawTargets,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) final_place: Option<RawFinalPlace>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(super) obstacle: Vec<RawObstacle>,
     #[serde(default)]
-    workspace: RawWorkspace,
-    swarm: RawSwarm,
-    start_region: Option<RawStartRegion>,
-    targets: RawTargets,
-    final_place: Option<RawFinalPlace>,
-    #[serde(default)]
-    obstacle: Vec<RawObstacle>,
-    #[serde(default)]
-    limits: RawLimits,
-    #[serde(default)]
-    coils: RawCoils,
+    pub(super) limits: RawLimits,
+    #[serde(default, skip_serializing_if = "RawCoils::is_unset")]
+    pub(super) coils: RawCoils,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
-struct RawWorkspace {
-    width_mm: f64,
-    height_mm: f64,
+pub(super) struct RawWorkspace {
+    pub(super) width_mm: f64,
+    pub(super) height_mm: f64,
 }
 
 impl Default for RawWorkspace {
@@ -53,122 +57,166 @@ impl Default for RawWorkspace {
     }
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
-struct RawSwarm {
-    design: Option<Design>,
+pub(super) struct RawSwarm {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) design: Option<Design>,
     #[serde(default)]
-    heading_deg: f64,
-    count: Option<usize>,
-    #[serde(default)]
-    robot: Vec<RawRobot>,
-    #[serde(default)]
-    inventory: Vec<RawInventoryItem>,
+    pub(super) heading_deg: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) count: Option<usize>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(super) robot: Vec<RawRobot>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(super) inventory: Vec<RawInventoryItem>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
-struct RawInventoryItem {
-    pivot_separation_mm: OneOrMany,
-    count: usize,
-    design: Option<Design>,
-    tumble_length_mm: Option<f64>,
-    length_mm: Option<f64>,
-    width_mm: Option<f64>,
+pub(super) struct RawInventoryItem {
+    pub(super) pivot_separation_mm: OneOrMany,
+    pub(super) count: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) design: Option<Design>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) tumble_length_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) length_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) width_mm: Option<f64>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
-struct RawStartRegion {
-    min_mm: Option<[f64; 2]>,
-    max_mm: Option<[f64; 2]>,
-    from_mm: Option<[f64; 2]>,
-    to_mm: Option<[f64; 2]>,
+pub(super) struct RawStartRegion {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) min_mm: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) max_mm: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) from_mm: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) to_mm: Option<[f64; 2]>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
-struct RawTargets {
-    points_mm: Option<Vec<[f64; 2]>>,
-    pattern: Option<RawPattern>,
-    assignment: Option<Assignment>,
+pub(super) struct RawTargets {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) points_mm: Option<Vec<[f64; 2]>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) pattern: Option<RawPattern>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) assignment: Option<Assignment>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(
     untagged,
     deny_unknown_fields,
     expecting = "a number (fixed) or an inline table {min, max} (free)"
 )]
-enum RawRange {
+pub(super) enum RawRange {
     Fixed(f64),
     Free { min: f64, max: f64 },
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(
     untagged,
     deny_unknown_fields,
     expecting = "a point [x, y] (fixed) or an inline table {min = [x, y], max = [x, y]} (free)"
 )]
-enum RawRange2 {
+pub(super) enum RawRange2 {
     Fixed([f64; 2]),
     Free { min: [f64; 2], max: [f64; 2] },
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
-struct RawPattern {
-    shape: Shape,
-    radius_mm: RawRange,
-    centre_mm: Option<RawRange2>,
-    rotation_deg: Option<RawRange>,
+pub(super) struct RawPattern {
+    pub(super) shape: Shape,
+    pub(super) radius_mm: RawRange,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) centre_mm: Option<RawRange2>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) rotation_deg: Option<RawRange>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
-struct RawFinalPlace {
-    centre_mm: [f64; 2],
+pub(super) struct RawFinalPlace {
+    pub(super) centre_mm: [f64; 2],
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
-struct RawObstacle {
-    name: Option<String>,
-    vertices_mm: Vec<[f64; 2]>,
+pub(super) struct RawObstacle {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) name: Option<String>,
+    pub(super) vertices_mm: Vec<[f64; 2]>,
 }
 
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
-struct RawLimits {
-    sweep_min_deg: Option<f64>,
-    sweep_max_deg: Option<f64>,
-    turn_in_place: Option<bool>,
-    step_rate_hz: Option<f64>,
-    #[serde(rename = "field_mT")]
-    field_mt: Option<f64>,
-    lift_elevation_deg: Option<f64>,
-    min_distance_mm: Option<f64>,
+pub(super) struct RawLimits {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) sweep_min_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) sweep_max_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) turn_in_place: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) step_rate_hz: Option<f64>,
+    #[serde(rename = "field_mT", skip_serializing_if = "Option::is_none")]
+    pub(super) field_mt: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) lift_elevation_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) min_distance_mm: Option<f64>,
 }
 
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, expecting = "a table")]
-struct RawCoils {
-    preset: Option<String>,
-    #[serde(rename = "current_limit_A")]
-    current_limit_a: Option<f64>,
-    x: Option<RawCoilPair>,
-    y: Option<RawCoilPair>,
-    z: Option<RawCoilPair>,
+pub(super) struct RawCoils {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) preset: Option<String>,
+    #[serde(rename = "current_limit_A", skip_serializing_if = "Option::is_none")]
+    pub(super) current_limit_a: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) x: Option<RawCoilPair>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) y: Option<RawCoilPair>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) z: Option<RawCoilPair>,
 }
 
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a table")]
-struct RawCoilPair {
-    radius_mm: Option<f64>,
-    separation_mm: Option<f64>,
-    turns: Option<f64>,
+impl RawCoils {
+    /// Nothing given: the paper's coils.
+    fn is_unset(&self) -> bool {
+        self.preset.is_none()
+            && self.current_limit_a.is_none()
+            && self.x.is_none()
+            && self.y.is_none()
+            && self.z.is_none()
+    }
 }
+
+#[derive(Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub(super) struct RawCoilPair {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) radius_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) separation_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) turns: Option<f64>,
+}
+
+/// The half-width of the box a pattern's centre may lie in when the file gives no
+/// `centre_mm` (mm): anywhere, in effect.
+pub const UNBOUNDED_MM: f64 = 1e9;
 
 /// Read and validate the problem file at `path`.
 pub fn load_problem(path: &Path) -> Result<Problem, InputError> {
@@ -553,12 +601,12 @@ fn targets(check: &mut Checker, raw: &RawTargets, robots: usize) -> Option<Targe
             let centre = match &p.centre_mm {
                 None => Some(Region2 {
                     x: Interval {
-                        min: -1e9,
-                        max: 1e9,
+                        min: -UNBOUNDED_MM,
+                        max: UNBOUNDED_MM,
                     },
                     y: Interval {
-                        min: -1e9,
-                        max: 1e9,
+                        min: -UNBOUNDED_MM,
+                        max: UNBOUNDED_MM,
                     },
                 }),
                 Some(RawRange2::Fixed(c)) => check
