@@ -14,7 +14,7 @@
 //! measurement (criterion extends it for the slowest instances, exact at n = 6).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use magswarm::generate::{generate, Kind};
+use magswarm::generate::{generate, InstanceKind};
 use magswarm::plan::{planner, solve};
 use std::hint::black_box;
 use std::time::Duration;
@@ -34,7 +34,7 @@ fn print_statuses() {
     println!("instance statuses (seed {SEED}):");
     for (name, sizes) in PLANS {
         let p = planner(name).expect("known planner");
-        for kind in Kind::ALL {
+        for kind in InstanceKind::PATTERNS {
             for &n in sizes {
                 let problem = generate(kind, n, SEED).expect("valid size");
                 let report = solve(&problem, p.as_ref());
@@ -57,7 +57,7 @@ fn planners(c: &mut Criterion) {
     print_statuses();
     for (name, sizes) in PLANS {
         let p = planner(name).expect("known planner");
-        for kind in Kind::ALL {
+        for kind in InstanceKind::PATTERNS {
             let mut group = c.benchmark_group(format!("{name}/{kind}"));
             for &n in sizes {
                 let problem = generate(kind, n, SEED).expect("valid size");

@@ -51,6 +51,17 @@ pub fn write_atomically(
 /// Most rows a trajectory CSV written by `magswarm simulate` may have.
 pub const MAX_TRAJECTORY_ROWS: u64 = 100_000_000;
 
+/// Write `text` to `path` atomically (see [`write_atomically`]).
+pub fn write_text(path: &Path, text: &str) -> Result<(), ExportError> {
+    write_atomically(path, |w| {
+        w.write_all(text.as_bytes())
+            .map_err(|source| ExportError::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+    })
+}
+
 /// Serialize a number that must be finite: a non-finite one fails the whole file.
 pub fn finite<S: serde::Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
     if v.is_finite() {

@@ -1,18 +1,16 @@
-//! Seeded random problem instances, and problems written back as problem-file text.
-//!
-//! Two kinds of instance, for `n` = [`MIN_ROBOTS`]..=[`MAX_ROBOTS`] robots of the secondary
+//! The two pattern kinds, for `n` = [`MIN_ROBOTS`]..=[`MAX_ROBOTS`] robots of the secondary
 //! design (tumble length and body length 10 mm, footprint 10 x 3 mm), in the default
 //! 120 x 120 mm workspace, without obstacles:
 //!
-//! - [`Kind::Designed`] (the paper's setting): the planner picks every robot from an inventory
-//!   of 3, 5, 7 and 9 mm robots (at least `ceil(n / 4)` of each, so always enough) and designs
-//!   the starts inside a start band (a rectangle in the lower part of the workspace); the
-//!   targets are a regular pattern for `n` in 3..=6 (fixed radius and rotation, centre free in
-//!   a box) and random explicit points otherwise; a final place says where tumbling must carry
-//!   the formation.
-//! - [`Kind::Given`]: robot `k` (from 0) has the pivot separation `[3, 5, 7, 9][k % 4]` and a
-//!   given start in the lower half; the targets are random explicit points in the upper half,
-//!   except for `n` in 3..=6, where they are a regular pattern whose centre, radius and
+//! - [`InstanceKind::Designed`] (the paper's setting): the planner picks every robot from an
+//!   inventory of 3, 5, 7 and 9 mm robots (at least `ceil(n / 4)` of each, so always enough)
+//!   and designs the starts inside a start band (a rectangle in the lower part of the
+//!   workspace); the targets are a regular pattern for `n` in 3..=6 (fixed radius and rotation,
+//!   centre free in a box) and random explicit points otherwise; a final place says where
+//!   tumbling must carry the formation.
+//! - [`InstanceKind::Given`]: robot `k` (from 0) has the pivot separation `[3, 5, 7, 9][k % 4]`
+//!   and a given start in the lower half; the targets are random explicit points in the upper
+//!   half, except for `n` in 3..=6, where they are a regular pattern whose centre, radius and
 //!   rotation are all free within bounds. Two robots (3 and 5 mm) reach any targets in the
 //!   (A, B) model, but their separations differ by only 2 mm, so their targets are built from
 //!   a short walk and a tumble (`q_i = p_i + s_i A + 10 B`, `|A| <= 6`) to be exactly
@@ -40,150 +38,25 @@
 //! spare), given starts are at least the minimum distance plus 2 mm apart, and so are the
 //! targets (explicit points, or the vertices of a pattern at its smallest radius).
 //!
-//! The random numbers come from SplitMix64 seeded with (`seed`, kind, `n`), written out here
-//! so that an instance depends on nothing but these three values, whatever crate versions are
-//! used. Coordinates are rounded to 0.001 mm, so [`to_toml`] writes short numbers.
+//! [`MIN_ROBOTS`]: super::MIN_ROBOTS
+//! [`MAX_ROBOTS`]: super::MAX_ROBOTS
+//! [`InstanceKind::Designed`]: super::InstanceKind::Designed
+//! [`InstanceKind::Given`]: super::InstanceKind::Given
 
 use crate::geometry::Point;
-use crate::geometry::Polygon;
 use crate::problem::{
     Assignment, CoilSystem, Interval, InventoryItem, Limits, Pattern, Problem, Region2, RobotSlot,
     Shape, StartRegion, Targets, Workspace,
 };
 use crate::robot::{Design, Robot, PAPER_SEPARATIONS_MM};
-use std::fmt::{self, Write as _};
-use std::str::FromStr;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
 
-/// Fewest robots an instance may have.
-pub const MIN_ROBOTS: usize = 2;
-/// Most robots an instance may have.
-pub const MAX_ROBOTS: usize = 100;
+use super::{half, milli, uniform};
 
 /// Largest |x| and |y| of any generated start or target (mm): 5 mm inside the default
 /// workspace's walls, a little more than a 10 x 3 mm robot's reach.
 const SAFE_HALF_MM: f64 = 55.0;
-
-/// The two kinds of instance.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Kind {
-    /// Robots from an inventory, starts designed in a band, a final place (the paper's setting).
-    Designed,
-    /// Given separations (3, 5, 7, 9 mm in turn) and given starts.
-    Given,
-}
-
-impl Kind {
-    /// Both kinds.
-    pub const ALL: [Kind; 2] = [Kind::Designed, Kind::Given];
-
-    /// `"designed"` or `"given"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Kind::Designed => "designed",
-            Kind::Given => "given",
-        }
-    }
-
-    fn tag(self) -> u64 {
-        match self {
-            Kind::Designed => 1,
-            Kind::Given => 2,
-        }
-    }
-}
-
-impl fmt::Display for Kind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl FromStr for Kind {
-    type Err = GenerateError;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "designed" => Ok(Kind::Designed),
-            "given" => Ok(Kind::Given),
-            _ => Err(GenerateError::UnknownKind(s.to_string())),
-        }
-    }
-}
-
-/// Why no instance was generated.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum GenerateError {
-    #[error("{0} robots: generated instances have {MIN_ROBOTS} to {MAX_ROBOTS} robots")]
-    RobotCount(usize),
-    #[error("unknown instance kind '{0}' (known: designed, given)")]
-    UnknownKind(String),
-}
-
-/// The instance of `kind` with `n` robots for `seed`; the same arguments always give the same
-/// problem. Its name is `KIND-nN-sSEED`, e.g. `designed-n6-s42`.
-pub fn generate(kind: Kind, n: usize, seed: u64) -> Result<Problem, GenerateError> {
-    if !(MIN_ROBOTS..=MAX_ROBOTS).contains(&n) {
-        return Err(GenerateError::RobotCount(n));
-    }
-    let mut rng = SplitMix64::new(seed, &[kind.tag(), n as u64]);
-    let name = format!("{kind}-n{n}-s{seed}");
-    Ok(match kind {
-        Kind::Designed => designed(&mut rng, n, name, seed),
-        Kind::Given => given(&mut rng, n, name, seed),
-    })
-}
-
-/// SplitMix64 (Steele, Lea and Flood 2014): tiny, fast, and fixed here for reproducibility.
-#[derive(Debug, Clone)]
-struct SplitMix64 {
-    state: u64,
-}
-
-impl SplitMix64 {
-    const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
-
-    fn new(seed: u64, words: &[u64]) -> Self {
-        let mut rng = SplitMix64 { state: seed };
-        for &w in words {
-            let mixed = rng.next_u64();
-            rng.state = mixed ^ w.wrapping_mul(Self::GAMMA);
-        }
-        rng
-    }
-
-    fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(Self::GAMMA);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Uniform in [lo, hi).
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-
-    /// Uniform in 0..n (n > 0).
-    fn below(&mut self, n: usize) -> usize {
-        ((u128::from(self.next_u64()) * n as u128) >> 64) as usize
-    }
-}
-
-/// `v` rounded to 0.001.
-fn milli(v: f64) -> f64 {
-    (v * 1000.0).round() / 1000.0
-}
-
-/// `v` rounded to 0.5.
-fn half(v: f64) -> f64 {
-    (v * 2.0).round() / 2.0
-}
 
 /// A secondary-design robot with the paper's footprint.
 fn secondary(name: impl Into<String>, s: f64) -> Robot {
@@ -197,9 +70,9 @@ fn inventory_label(seps: &[f64]) -> String {
 }
 
 /// Minimum distance for `n` robots (see the module documentation).
-fn min_distance_for(rng: &mut SplitMix64, n: usize) -> f64 {
+fn min_distance_for(rng: &mut ChaCha8Rng, n: usize) -> f64 {
     match n {
-        0..=6 => half(rng.range(6.0, 10.0)),
+        0..=6 => half(uniform(rng, 6.0, 10.0)),
         7..=10 => 4.0,
         11..=20 => 2.0,
         _ => 0.0,
@@ -218,7 +91,7 @@ fn limits(min_distance_mm: f64) -> Limits {
 /// `n` points in the box `[lo, hi]`, pairwise at least `spacing` apart (dart throwing; the
 /// spacing shrinks, never below `floor`, when the box is too full).
 fn scatter(
-    rng: &mut SplitMix64,
+    rng: &mut ChaCha8Rng,
     n: usize,
     lo: Point,
     hi: Point,
@@ -228,7 +101,10 @@ fn scatter(
     let mut points: Vec<Point> = Vec::with_capacity(n);
     let mut misses = 0usize;
     while points.len() < n {
-        let p = Point::new(milli(rng.range(lo.x, hi.x)), milli(rng.range(lo.y, hi.y)));
+        let p = Point::new(
+            milli(uniform(rng, lo.x, hi.x)),
+            milli(uniform(rng, lo.y, hi.y)),
+        );
         if points.iter().all(|q| (p - q).norm() >= spacing) {
             points.push(p);
             misses = 0;
@@ -293,7 +169,7 @@ fn base_problem(name: String, description: String) -> Problem {
     }
 }
 
-fn designed(rng: &mut SplitMix64, n: usize, name: String, seed: u64) -> Problem {
+pub(super) fn designed(rng: &mut ChaCha8Rng, n: usize, name: String, seed: u64) -> Problem {
     let min_distance = min_distance_for(rng, n);
     // Inventory: at least ceil(n / 4) of each separation, some kinds one more.
     let base = n.div_ceil(4);
@@ -301,7 +177,7 @@ fn designed(rng: &mut SplitMix64, n: usize, name: String, seed: u64) -> Problem 
         .iter()
         .map(|&s| InventoryItem {
             prototype: secondary(inventory_label(&[s]), s),
-            count: base + rng.below(2),
+            count: base + rng.gen_range(0..2),
         })
         .collect();
     let slots: Vec<RobotSlot> = (1..=n)
@@ -322,16 +198,16 @@ fn designed(rng: &mut SplitMix64, n: usize, name: String, seed: u64) -> Problem 
         Some(shape) => {
             // As the paper's patterns: a narrow band low in the workspace, the pattern free to
             // stand in a box, then tumbled to its final place.
-            let bottom = half(rng.range(-56.0, -50.0));
-            let top = bottom + half(rng.range(14.0, 22.0));
-            let width = half(rng.range(50.0, 55.0));
+            let bottom = half(uniform(rng, -56.0, -50.0));
+            let top = bottom + half(uniform(rng, 14.0, 22.0));
+            let width = half(uniform(rng, 50.0, 55.0));
             p.start_region = Some(StartRegion::Rectangle {
                 min: Point::new(-width, bottom),
                 max: Point::new(width, top),
             });
-            let radius = half(rng.range(12.0, 18.0))
+            let radius = half(uniform(rng, 12.0, 18.0))
                 .max(milli((min_distance + 2.0) / unit_spacing(n) + 0.0005));
-            let rotation = half(rng.range(-30.0, 30.0));
+            let rotation = half(uniform(rng, -30.0, 30.0));
             p.targets = Targets::Pattern(Pattern {
                 shape,
                 radius: Interval::fixed(radius),
@@ -349,8 +225,8 @@ fn designed(rng: &mut SplitMix64, n: usize, name: String, seed: u64) -> Problem 
             });
             let reach = SAFE_HALF_MM - 5.0 - radius;
             p.final_place = Some(Point::new(
-                milli(rng.range(-reach, reach)),
-                milli(rng.range(15.0, reach)),
+                milli(uniform(rng, -reach, reach)),
+                milli(uniform(rng, 15.0, reach)),
             ));
             p.assignment = Assignment::Free;
         }
@@ -360,8 +236,8 @@ fn designed(rng: &mut SplitMix64, n: usize, name: String, seed: u64) -> Problem 
             let (ax, ay) = (48.0, 48.0);
             let side_x = (14.0 * (n as f64).sqrt()).clamp(30.0, 2.0 * ax);
             let side_y = (8.0 * (n as f64).sqrt()).clamp(20.0, ay);
-            let x0 = rng.range(-ax, ax - side_x);
-            let y0 = rng.range(0.0, ay - side_y);
+            let x0 = uniform(rng, -ax, ax - side_x);
+            let y0 = uniform(rng, 0.0, ay - side_y);
             let (lo, hi) = (Point::new(x0, y0), Point::new(x0 + side_x, y0 + side_y));
             let spacing = spacing_for(n, side_x * side_y, min_distance);
             let points = scatter(rng, n, lo, hi, spacing, min_distance + 2.0);
@@ -371,8 +247,8 @@ fn designed(rng: &mut SplitMix64, n: usize, name: String, seed: u64) -> Problem 
                 phi = phi.sup(q);
             }
             let shift = Point::new(
-                rng.range(-ax - plo.x, ax - phi.x),
-                rng.range(-plo.y, ay - phi.y),
+                uniform(rng, -ax - plo.x, ax - phi.x),
+                uniform(rng, -plo.y, ay - phi.y),
             );
             let c = centroid(&points) + shift;
             // Rounding the final place may move the final targets by 0.0005 mm: keep them
@@ -397,7 +273,7 @@ fn designed(rng: &mut SplitMix64, n: usize, name: String, seed: u64) -> Problem 
     p
 }
 
-fn given(rng: &mut SplitMix64, n: usize, name: String, seed: u64) -> Problem {
+pub(super) fn given(rng: &mut ChaCha8Rng, n: usize, name: String, seed: u64) -> Problem {
     let min_distance = min_distance_for(rng, n);
     let floor = min_distance + 2.0;
     // Starts over the lower half, targets over the upper half, 5 mm off the middle line.
@@ -425,12 +301,12 @@ fn given(rng: &mut SplitMix64, n: usize, name: String, seed: u64) -> Problem {
     match shape_of(n) {
         Some(shape) => {
             // Free pose: centre in a box of the upper half, radius and rotation in ranges.
-            let r_min = half(rng.range(10.0, 14.0)).max(milli(floor / unit_spacing(n) + 0.0005));
-            let r_max = r_min + half(rng.range(6.0, 12.0));
-            let rot = half(rng.range(-90.0, 90.0));
-            let spread = half(rng.range(15.0, 60.0));
-            let cx = half(rng.range(-10.0, 10.0));
-            let cy = half(rng.range(15.0, 25.0));
+            let r_min = half(uniform(rng, 10.0, 14.0)).max(milli(floor / unit_spacing(n) + 0.0005));
+            let r_max = r_min + half(uniform(rng, 6.0, 12.0));
+            let rot = half(uniform(rng, -90.0, 90.0));
+            let spread = half(uniform(rng, 15.0, 60.0));
+            let cx = half(uniform(rng, -10.0, 10.0));
+            let cy = half(uniform(rng, 15.0, 25.0));
             p.targets = Targets::Pattern(Pattern {
                 shape,
                 radius: Interval {
@@ -473,16 +349,16 @@ fn given(rng: &mut SplitMix64, n: usize, name: String, seed: u64) -> Problem {
 /// after the walk. Any two targets are reachable in the (A, B) model, but the separations
 /// differ by only 2 mm, so far-apart relative moves need walks too long for the workspace;
 /// building the targets from a short walk keeps the instance exactly solvable.
-fn two_targets(rng: &mut SplitMix64, starts: &[Point], spacing: f64) -> Vec<Point> {
+fn two_targets(rng: &mut ChaCha8Rng, starts: &[Point], spacing: f64) -> Vec<Point> {
     let seps = [PAPER_SEPARATIONS_MM[0], PAPER_SEPARATIONS_MM[1]];
     let t = crate::robot::SECONDARY_BODY_LENGTH_MM;
     let inside = |q: Point, lo_y: f64| q.x.abs() <= 50.0 && q.y >= lo_y && q.y <= 50.0;
     for _ in 0..10_000 {
-        let a = Point::new(rng.range(-6.0, 6.0), rng.range(-6.0, 6.0));
+        let a = Point::new(uniform(rng, -6.0, 6.0), uniform(rng, -6.0, 6.0));
         if a.norm() > 6.0 {
             continue;
         }
-        let b = Point::new(rng.range(-8.0, 8.0), rng.range(0.0, 10.0));
+        let b = Point::new(uniform(rng, -8.0, 8.0), uniform(rng, 0.0, 10.0));
         let walked: Vec<Point> = (0..2).map(|i| starts[i] + seps[i] * a).collect();
         let q: Vec<Point> = walked
             .iter()
@@ -501,224 +377,19 @@ fn two_targets(rng: &mut SplitMix64, starts: &[Point], spacing: f64) -> Vec<Poin
     // Straight up: the relative position is kept, and the starts lie within 45 mm in height.
     let lo = starts.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
     let hi = starts.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max);
-    let up = rng.range(5.0 - lo, 50.0 - hi);
+    let up = uniform(rng, 5.0 - lo, 50.0 - hi);
     starts
         .iter()
         .map(|p| Point::new(p.x, milli(p.y + up)))
         .collect()
 }
 
-// ---------------------------------------------------------------------------------------------
-// Problem -> problem-file text.
-
-/// A number as TOML: Rust's shortest round-trip form (`3.0`, `-12.345`, `1e-7`), so reading it
-/// back gives the same `f64`.
-fn num(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:?}")
-    } else if v.is_nan() {
-        "nan".into()
-    } else if v > 0.0 {
-        "inf".into()
-    } else {
-        "-inf".into()
-    }
-}
-
-fn point(p: Point) -> String {
-    format!("[{}, {}]", num(p.x), num(p.y))
-}
-
-fn string(s: &str) -> String {
-    toml::Value::String(s.to_string()).to_string()
-}
-
-fn separations(seps: &[f64]) -> String {
-    match seps {
-        [s] => num(*s),
-        _ => format!(
-            "[{}]",
-            seps.iter().map(|&s| num(s)).collect::<Vec<_>>().join(", ")
-        ),
-    }
-}
-
-fn range(i: Interval) -> String {
-    if i.is_fixed() {
-        num(i.min)
-    } else {
-        format!("{{ min = {}, max = {} }}", num(i.min), num(i.max))
-    }
-}
-
-/// The centre the reader gives a pattern without `centre_mm` (anywhere).
-const UNBOUNDED: f64 = 1e9;
-
-fn write_body(out: &mut String, robot: &Robot) {
-    let _ = writeln!(
-        out,
-        "pivot_separation_mm = {}",
-        separations(&robot.pivot_separations)
-    );
-    let _ = writeln!(out, "tumble_length_mm = {}", num(robot.tumble_length));
-    let _ = writeln!(out, "length_mm = {}", num(robot.footprint.length));
-    let _ = writeln!(out, "width_mm = {}", num(robot.footprint.width));
-}
-
-/// `problem` as problem-file text (problems/README.md): reading it back with
-/// [`crate::input::parse_problem`] gives an equal `Problem`. Every robot's body is written out
-/// (separations, tumble length, footprint), so the file does not depend on design defaults;
-/// `swarm.count` is used when every slot is open and named `r1`, `r2`, ...; `coils` is written
-/// only when it is not the paper's, `targets.assignment` only when it is not the default.
-/// Inventory kinds are read back with the reader's labels (`s3`, `s3/7`), whatever their
-/// prototypes were called.
-pub fn to_toml(problem: &Problem) -> String {
-    let mut out = String::new();
-    let o = &mut out;
-    let _ = writeln!(o, "format = 1");
-    let _ = writeln!(o, "name = {}", string(&problem.name));
-    if !problem.description.is_empty() {
-        let _ = writeln!(o, "description = {}", string(&problem.description));
-    }
-    if let Some(planner) = &problem.planner {
-        let _ = writeln!(o, "planner = {}", string(planner));
-    }
-
-    let _ = writeln!(o, "\n[workspace]");
-    let _ = writeln!(o, "width_mm = {}", num(problem.workspace.width));
-    let _ = writeln!(o, "height_mm = {}", num(problem.workspace.height));
-
-    let _ = writeln!(o, "\n[swarm]");
-    let _ = writeln!(o, "heading_deg = {}", num(problem.heading_deg));
-    let counted = !problem.slots.is_empty()
-        && problem.slots.iter().enumerate().all(|(k, s)| {
-            s.robot.is_none() && s.start.is_none() && s.name == format!("r{}", k + 1)
-        });
-    if counted {
-        let _ = writeln!(o, "count = {}", problem.slots.len());
-    } else {
-        for slot in &problem.slots {
-            let _ = writeln!(o, "\n[[swarm.robot]]");
-            let _ = writeln!(o, "name = {}", string(&slot.name));
-            if let Some(robot) = &slot.robot {
-                write_body(o, robot);
-            }
-            if let Some(start) = slot.start {
-                let _ = writeln!(o, "start_mm = {}", point(start));
-            }
-        }
-    }
-    for item in &problem.inventory {
-        let _ = writeln!(o, "\n[[swarm.inventory]]");
-        let _ = writeln!(o, "count = {}", item.count);
-        write_body(o, &item.prototype);
-    }
-
-    if let Some(region) = problem.start_region {
-        let _ = writeln!(o, "\n[start_region]");
-        match region {
-            StartRegion::Rectangle { min, max } => {
-                let _ = writeln!(o, "min_mm = {}", point(min));
-                let _ = writeln!(o, "max_mm = {}", point(max));
-            }
-            StartRegion::Segment { from, to } => {
-                let _ = writeln!(o, "from_mm = {}", point(from));
-                let _ = writeln!(o, "to_mm = {}", point(to));
-            }
-        }
-    }
-
-    let _ = writeln!(o, "\n[targets]");
-    let default_assignment = match problem.targets {
-        Targets::Points(_) => Assignment::Fixed,
-        Targets::Pattern(_) => Assignment::Free,
-    };
-    if problem.assignment != default_assignment {
-        let word = match problem.assignment {
-            Assignment::Fixed => "fixed",
-            Assignment::Free => "free",
-        };
-        let _ = writeln!(o, "assignment = \"{word}\"");
-    }
-    match &problem.targets {
-        Targets::Points(points) => {
-            let _ = writeln!(o, "points_mm = [");
-            for &p in points {
-                let _ = writeln!(o, "    {},", point(p));
-            }
-            let _ = writeln!(o, "]");
-        }
-        Targets::Pattern(pat) => {
-            let shape = match pat.shape {
-                Shape::Triangle => "triangle",
-                Shape::Square => "square",
-                Shape::Pentagon => "pentagon",
-                Shape::Hexagon => "hexagon",
-            };
-            let _ = writeln!(o, "\n[targets.pattern]");
-            let _ = writeln!(o, "shape = \"{shape}\"");
-            let _ = writeln!(o, "radius_mm = {}", range(pat.radius));
-            let c = pat.centre;
-            let unbounded = Interval {
-                min: -UNBOUNDED,
-                max: UNBOUNDED,
-            };
-            if c.is_fixed() {
-                let _ = writeln!(o, "centre_mm = {}", point(Point::new(c.x.min, c.y.min)));
-            } else if c.x != unbounded || c.y != unbounded {
-                let _ = writeln!(
-                    o,
-                    "centre_mm = {{ min = {}, max = {} }}",
-                    point(Point::new(c.x.min, c.y.min)),
-                    point(Point::new(c.x.max, c.y.max))
-                );
-            }
-            let _ = writeln!(o, "rotation_deg = {}", range(pat.rotation_deg));
-        }
-    }
-
-    if let Some(place) = problem.final_place {
-        let _ = writeln!(o, "\n[final_place]");
-        let _ = writeln!(o, "centre_mm = {}", point(place));
-    }
-
-    for obstacle in &problem.obstacles {
-        let _ = writeln!(o, "\n[[obstacle]]");
-        let _ = writeln!(o, "name = {}", string(&obstacle.name));
-        let Polygon { vertices } = &obstacle.polygon;
-        let vs: Vec<String> = vertices.iter().map(|&v| point(v)).collect();
-        let _ = writeln!(o, "vertices_mm = [{}]", vs.join(", "));
-    }
-
-    let l = &problem.limits;
-    let _ = writeln!(o, "\n[limits]");
-    let _ = writeln!(o, "sweep_min_deg = {}", num(l.sweep_min_deg));
-    let _ = writeln!(o, "sweep_max_deg = {}", num(l.sweep_max_deg));
-    let _ = writeln!(o, "turn_in_place = {}", l.turn_in_place);
-    let _ = writeln!(o, "step_rate_hz = {}", num(l.step_rate_hz));
-    let _ = writeln!(o, "field_mT = {}", num(l.field_mt));
-    let _ = writeln!(o, "lift_elevation_deg = {}", num(l.lift_elevation_deg));
-    let _ = writeln!(o, "min_distance_mm = {}", num(l.min_distance_mm));
-
-    if problem.coils != CoilSystem::paper() {
-        let c = &problem.coils;
-        let _ = writeln!(o, "\n[coils]");
-        let _ = writeln!(o, "preset = \"paper\"");
-        let _ = writeln!(o, "current_limit_A = {}", num(c.current_limit_a));
-        for (axis, pair) in ["x", "y", "z"].iter().zip(&c.axes) {
-            let _ = writeln!(o, "\n[coils.{axis}]");
-            let _ = writeln!(o, "radius_mm = {}", num(pair.radius_mm));
-            let _ = writeln!(o, "separation_mm = {}", num(pair.separation_mm));
-            let _ = writeln!(o, "turns = {}", num(pair.turns));
-        }
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::input::parse_problem;
+    use crate::generate::{generate, GenerateError, InstanceKind, MAX_ROBOTS, MIN_ROBOTS};
+    use crate::geometry::Polygon;
+    use crate::input::{parse_problem, to_toml, UNBOUNDED_MM as UNBOUNDED};
     use std::path::Path;
 
     const SIZES: [usize; 6] = [2, 3, 6, 10, 50, 100];
@@ -874,7 +545,7 @@ mod tests {
 
     #[test]
     fn same_seed_same_problem() {
-        for kind in Kind::ALL {
+        for kind in InstanceKind::PATTERNS {
             for n in SIZES {
                 assert_eq!(generate(kind, n, 7).unwrap(), generate(kind, n, 7).unwrap());
             }
@@ -883,7 +554,7 @@ mod tests {
 
     #[test]
     fn different_seeds_differ() {
-        for kind in Kind::ALL {
+        for kind in InstanceKind::PATTERNS {
             for n in SIZES {
                 let a = generate(kind, n, 1).unwrap();
                 let b = generate(kind, n, 2).unwrap();
@@ -901,7 +572,7 @@ mod tests {
 
     #[test]
     fn instances_read_back_equal_and_valid() {
-        for kind in Kind::ALL {
+        for kind in InstanceKind::PATTERNS {
             for n in SIZES {
                 for seed in [0u64, 1, 42, u64::MAX] {
                     let p = generate(kind, n, seed).unwrap();
@@ -919,7 +590,7 @@ mod tests {
 
     #[test]
     fn many_seeds_stay_valid() {
-        for kind in Kind::ALL {
+        for kind in InstanceKind::PATTERNS {
             for n in MIN_ROBOTS..=MAX_ROBOTS {
                 for seed in 0..3u64 {
                     let p = generate(kind, n, seed).unwrap();
@@ -933,23 +604,19 @@ mod tests {
     #[test]
     fn kinds_and_counts() {
         assert_eq!(
-            generate(Kind::Designed, 1, 0),
+            generate(InstanceKind::Designed, 1, 0),
             Err(GenerateError::RobotCount(1))
         );
         assert_eq!(
-            generate(Kind::Given, 101, 0),
+            generate(InstanceKind::Given, 101, 0),
             Err(GenerateError::RobotCount(101))
         );
-        for kind in Kind::ALL {
-            assert_eq!(kind.as_str().parse::<Kind>(), Ok(kind));
-        }
-        assert!("other".parse::<Kind>().is_err());
-        let d = generate(Kind::Designed, 6, 3).unwrap();
+        let d = generate(InstanceKind::Designed, 6, 3).unwrap();
         assert!(matches!(d.targets, Targets::Pattern(_)));
         assert!(d.final_place.is_some() && d.start_region.is_some());
         let stock: usize = d.inventory.iter().map(|i| i.count).sum();
         assert!(stock >= 6);
-        let g = generate(Kind::Given, 10, 3).unwrap();
+        let g = generate(InstanceKind::Given, 10, 3).unwrap();
         let seps: Vec<f64> = g
             .given_robots()
             .unwrap()
@@ -962,7 +629,7 @@ mod tests {
 
     #[test]
     fn writes_other_problems_too() {
-        let mut p = generate(Kind::Given, 4, 9).unwrap();
+        let mut p = generate(InstanceKind::Given, 4, 9).unwrap();
         p.planner = Some("relaxed".into());
         p.description = "quote \" and backslash \\".into();
         p.start_region = Some(StartRegion::Segment {
@@ -994,7 +661,7 @@ mod tests {
             };
         }
         assert_eq!(round_trip(&p), p);
-        let mut q = generate(Kind::Designed, 10, 9).unwrap();
+        let mut q = generate(InstanceKind::Designed, 10, 9).unwrap();
         q.slots[2].name = "x".into();
         q.inventory[0].prototype.pivot_separations = vec![3.0, 7.0];
         q.inventory[0].prototype.name = inventory_label(&[3.0, 7.0]);
