@@ -316,11 +316,7 @@ fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome
             }
         }
         Err(panic) => {
-            let msg = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "no message".into());
+            let msg = panic_message(panic.as_ref());
             let why = format!("the planner panicked: {msg}");
             let mut row = SummaryRow::refused(&problem.name, &name, why.clone());
             row.status = plan::Status::Failed.as_str().into();
@@ -336,6 +332,15 @@ fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome
 
 /// Status of a summary row whose plan's files could not be written.
 pub const EXPORT_FAILED: &str = "export failed";
+
+/// The message a panic carried (its `&str` or `String` payload).
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "no message".into())
+}
 
 #[cfg(test)]
 mod tests {

@@ -639,14 +639,28 @@ fn escape(s: &str) -> String {
     out
 }
 
-/// Put a `<title>` and `<desc>` first inside the root `<svg>` element.
-fn add_title(svg: &str, scene: &Scene) -> String {
+/// `svg` with a `<title>` and `<desc>` first inside the root `<svg>` element (for viewers and
+/// screen readers).
+pub(crate) fn with_title(svg: &str, title: &str, desc: &str) -> String {
     let insert_at = svg
         .find("<svg")
         .and_then(|start| svg[start..].find('>').map(|end| start + end + 1));
     let Some(at) = insert_at else {
         return svg.to_string();
     };
+    let mut out = String::with_capacity(svg.len() + 256);
+    out.push_str(&svg[..at]);
+    out.push_str("\n<title>");
+    out.push_str(&escape(title));
+    out.push_str("</title>\n<desc>");
+    out.push_str(&escape(desc));
+    out.push_str("</desc>");
+    out.push_str(&svg[at..]);
+    out
+}
+
+/// The plan figure with its title and a description of what it shows.
+fn add_title(svg: &str, scene: &Scene) -> String {
     let mut desc = String::from(
         "Workspace and obstacles in mm (y up); each robot's path of centres, start (square), \
          target (circle) and final simulated position (dot).",
@@ -655,13 +669,5 @@ fn add_title(svg: &str, scene: &Scene) -> String {
         desc.push(' ');
         desc.push_str(&scene.subtitle);
     }
-    let mut out = String::with_capacity(svg.len() + 256);
-    out.push_str(&svg[..at]);
-    out.push_str("\n<title>");
-    out.push_str(&escape(&scene.title));
-    out.push_str("</title>\n<desc>");
-    out.push_str(&escape(&desc));
-    out.push_str("</desc>");
-    out.push_str(&svg[at..]);
-    out
+    with_title(svg, &scene.title, &desc)
 }

@@ -1,6 +1,7 @@
 //! The `magswarm` command: a thin layer over the library.
 
 use clap::{Parser, Subcommand};
+use magswarm::generate::{self, InstanceKind};
 use magswarm::{batch, compare, controllability, export, input, sim::Simulator};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -195,18 +196,21 @@ fn main() -> ExitCode {
             seed,
             count,
             max_robots,
-        } => compare(CompareArgs {
-            paths,
-            planners,
-            runs: runs as usize,
-            time_limit,
-            out,
-            jobs,
-            kinds: kind,
-            sizes: n,
-            seed,
-            count,
-            max_robots,
+        } => parse_kinds(&kind).and_then(|kinds| {
+            compare(compare::Job {
+                paths,
+                planners,
+                runs: runs as usize,
+                time_limit_s: time_limit,
+                out,
+                jobs,
+                kinds,
+                sizes: n,
+                seed,
+                count,
+                max_robots,
+                command: String::new(),
+            })
         }),
         Command::Generate {
             kind,
@@ -326,150 +330,41 @@ fn solve(
     Ok(())
 }
 
-fn parse_kinds(kinds: &[String]) -> Result<Vec<compare::InstanceKind>, Failure> {
+fn parse_kinds(kinds: &[String]) -> Result<Vec<InstanceKind>, Failure> {
     kinds
         .iter()
-        .map(|k| k.parse().map_err(Failure::Usage))
+        .map(|k| k.parse().map_err(|e| Failure::Usage(format!("{e}"))))
         .collect()
 }
 
-fn check_sizes(sizes: &[usize]) -> Result<(), Failure> {
-    use magswarm::generate::{MAX_ROBOTS, MIN_ROBOTS};
-    match sizes
-        .iter()
-        .find(|n| !(MIN_ROBOTS..=MAX_ROBOTS).contains(*n))
-    {
-        Some(n) => Err(Failure::Usage(format!(
-            "--n {n}: generated instances have {MIN_ROBOTS} to {MAX_ROBOTS} robots"
-        ))),
-        None => Ok(()),
-    }
-}
-
-struct CompareArgs {
-    paths: Vec<PathBuf>,
-    planners: Vec<String>,
-    runs: usize,
-    time_limit: Option<f64>,
-    out: PathBuf,
-    jobs: Option<usize>,
-    kinds: Vec<String>,
-    sizes: Vec<usize>,
-    seed: u64,
-    count: Option<u64>,
-    max_robots: Vec<String>,
-}
-
-fn compare(args: CompareArgs) -> Result<(), Failure> {
-    let clock = std::time::Instant::now();
-    let kinds = parse_kinds(&args.kinds)?;
-    check_sizes(&args.sizes)?;
-    if kinds.is_empty() && (args.count.is_some() || !args.sizes.is_empty()) {
-        return Err(Failure::Usage("--n and --count need --kind".into()));
-    }
-    if args.sizes.is_empty() && kinds.iter().any(|k| *k != compare::InstanceKind::Reverse) {
-        return Err(Failure::Usage(
-            "--kind designed or given needs --n (robots per instance)".into(),
-        ));
-    }
-    let count = if kinds.is_empty() {
-        0
-    } else {
-        args.count.unwrap_or(1)
+fn compare(mut job: compare::Job) -> Result<(), Failure> {
+    let started = std::time::Instant::now();
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    job.command = format!("magswarm {}", argv.join(" "));
+    let failure = |e: compare::JobError| match e {
+        compare::JobError::Usage(why) => Failure::Usage(why),
+        compare::JobError::Batch(e) => Failure::Batch(e),
+        compare::JobError::Export(e) => Failure::Export(e),
     };
-    let time_limit = match args.time_limit {
-        Some(s) if s.is_finite() && s > 0.0 => Some(std::time::Duration::from_secs_f64(s)),
-        Some(s) => {
-            return Err(Failure::Usage(format!(
-                "--time-limit {s}: must be positive"
-            )))
-        }
-        None => None,
-    };
-    let mut settings = compare::Settings {
-        runs: args.runs,
-        time_limit,
-        jobs: args.jobs.unwrap_or(0),
-        ..Default::default()
-    };
-    if !args.planners.is_empty() {
-        settings.planners = args.planners.clone();
-    }
-    for cap in &args.max_robots {
-        let (name, n) =
-            compare::parse_cap(cap).map_err(|e| Failure::Usage(format!("--max-robots {e}")))?;
-        settings.max_robots.insert(name, n);
-    }
-    let mut files = batch::collect(&args.paths)?;
-    files.retain(|f| !batch::is_schedule(f));
-    files.dedup();
-    let mut instances: Vec<compare::Instance> = files
-        .iter()
-        .map(|f| compare::Instance::from_file(f))
-        .collect();
-    for inst in &instances {
-        if let Err(why) = &inst.problem {
+    let cases = job.cases().map_err(failure)?;
+    for case in &cases {
+        if let Err(why) = &case.problem {
             eprintln!("refused {why}");
         }
     }
-    instances.extend(compare::generated_instances(
-        &kinds,
-        &args.sizes,
-        args.seed,
-        count,
-    ));
-    if instances.is_empty() {
-        return Err(Failure::Usage(
-            "no problems: give files or folders, or --kind, --n and --count".into(),
-        ));
-    }
-    let planned: usize = instances
-        .iter()
-        .map(|i| {
-            settings
-                .planners
-                .iter()
-                .filter(|p| settings.applies(p, i))
-                .count()
-                * settings.runs
-        })
-        .sum();
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        indicatif::ProgressBar::new(planned as u64)
+        indicatif::ProgressBar::new(0)
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let rows = compare::run(&instances, &settings, &|done, _| {
-        bar.set_position(done as u64)
-    })
-    .map_err(Failure::Usage)?;
-    bar.finish_and_clear();
-    let aggs = compare::aggregate(&rows, &settings.planners);
-    let skipped = settings
-        .planners
-        .iter()
-        .map(|p| {
-            (
-                p.clone(),
-                instances.iter().filter(|i| !settings.applies(p, i)).count(),
-            )
+    let done = job
+        .run(&cases, started, &|done, planned| {
+            bar.set_length(planned as u64);
+            bar.set_position(done as u64)
         })
-        .filter(|(_, n)| *n > 0)
-        .collect();
-    let argv: Vec<String> = std::env::args().skip(1).collect();
-    let meta = compare::Meta {
-        command: format!("magswarm {}", argv.join(" ")),
-        wall_s: clock.elapsed().as_secs_f64(),
-        jobs: rayon::ThreadPoolBuilder::new()
-            .num_threads(settings.jobs)
-            .build()
-            .map_or(1, |p| p.current_num_threads()),
-        time_limit,
-        process_peak_kib: compare::process_peak_kib(),
-        skipped,
-    };
-    compare::write_outputs(&args.out, &rows, &aggs, &settings.planners, &meta)?;
-    for a in aggs.iter().filter(|a| a.scope == "all") {
+        .map_err(failure)?;
+    bar.finish_and_clear();
+    for a in done.aggregates.iter().filter(|a| a.scope == "all") {
         println!(
             "{}: {}/{} verified ({:.1}%), {} timeouts, median {:.1} ms",
             a.planner,
@@ -482,9 +377,9 @@ fn compare(args: CompareArgs) -> Result<(), Failure> {
     }
     eprintln!(
         "wrote {} ({} runs, {:.1} s)",
-        args.out.join("compare.md").display(),
-        rows.len(),
-        meta.wall_s
+        job.out.join("compare.md").display(),
+        done.rows.len(),
+        done.wall_s
     );
     Ok(())
 }
@@ -497,21 +392,10 @@ fn generate(
     out: &Path,
 ) -> Result<(), Failure> {
     let kinds = parse_kinds(kinds)?;
-    check_sizes(sizes)?;
-    let mut written = 0;
-    for inst in compare::generated_instances(&kinds, sizes, seed, count) {
-        let problem = inst.problem.map_err(Failure::Usage)?;
-        let path = out.join(format!("{}.toml", problem.name));
-        let text = magswarm::generate::to_toml(&problem);
-        export::write_atomically(&path, |w| {
-            w.write_all(text.as_bytes())
-                .map_err(|source| export::ExportError::Io {
-                    path: path.clone(),
-                    source,
-                })
-        })?;
-        written += 1;
-    }
+    let written = generate::write_files(&kinds, sizes, seed, count, out).map_err(|e| match e {
+        generate::WriteError::Generate(e) => Failure::Usage(e.to_string()),
+        generate::WriteError::Export(e) => Failure::Export(e),
+    })?;
     eprintln!("wrote {written} problem files to {}", out.display());
     Ok(())
 }

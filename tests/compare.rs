@@ -2,7 +2,8 @@
 //! verifications count as unsolved, timeouts are recorded, the aggregates match the rows, and
 //! the generated instances are reproducible.
 
-use magswarm::compare::{self, Aggregate, Instance, InstanceKind, RunRow, Settings};
+use magswarm::compare::{self, Aggregate, Case, RunRow, RunStatus, Settings};
+use magswarm::generate::{self, InstanceKind};
 use magswarm::plan::{self, Status};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -13,8 +14,8 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn library(name: &str) -> Instance {
-    Instance::from_file(&root().join("problems").join(name))
+fn library(name: &str) -> Case {
+    Case::from_file(&root().join("problems").join(name))
 }
 
 fn settings(planners: &[&str]) -> Settings {
@@ -46,12 +47,12 @@ fn a_failed_verification_counts_as_unsolved() {
     )
     .unwrap();
     let leader = rows.iter().find(|r| r.planner == "leader").unwrap();
-    assert_eq!(leader.status, "failed verification", "{leader:?}");
+    assert_eq!(leader.status, RunStatus::FailedVerification, "{leader:?}");
     assert!(!leader.solved);
     assert!(leader.steps.is_some() && leader.max_error_mm.is_some());
     assert_eq!(leader.gap, None, "unsolved runs have no gap");
     let relaxed = rows.iter().find(|r| r.planner == "relaxed").unwrap();
-    assert_eq!(relaxed.status, "solved");
+    assert_eq!(relaxed.status, RunStatus::Solved);
     assert!(relaxed.solved);
     assert_eq!(relaxed.gap, Some(0.0));
     assert_eq!(relaxed.best_by.as_deref(), Some("relaxed"));
@@ -81,7 +82,11 @@ fn a_failed_verification_counts_as_unsolved() {
     report.status = Status::FailedVerification;
     let row = RunRow::of_report(&inst, "relaxed", 1, &report, 1.0);
     assert!(!row.solved);
-    assert_eq!(row.status, "failed verification");
+    assert_eq!(row.status, RunStatus::FailedVerification);
+    assert_eq!(
+        row.violations, "obstacle",
+        "the broken limits are data, not a reason's words"
+    );
     let a = compare::aggregate_one("all", "relaxed", &[&row]);
     assert_eq!(
         (a.solved, a.failed_verification, a.success_rate),
@@ -89,51 +94,71 @@ fn a_failed_verification_counts_as_unsolved() {
     );
 }
 
+/// A planner that takes far longer than any time limit of the tests.
+struct Sleeper;
+
+impl plan::Planner for Sleeper {
+    fn name(&self) -> &'static str {
+        "sleeper"
+    }
+
+    fn plan(&self, _: &plan::instance::Instance) -> Result<plan::Candidate, plan::PlanError> {
+        std::thread::sleep(Duration::from_secs(2));
+        Err(plan::PlanError::Failed("slept".into()))
+    }
+}
+
+/// `sleeper` for the test's "exact"; the real planners otherwise.
+fn sleepy_lookup(name: &str) -> Option<Box<dyn plan::Planner>> {
+    match name {
+        "exact" => Some(Box::new(Sleeper)),
+        other => plan::planner(other),
+    }
+}
+
 #[test]
 fn timeouts_are_recorded_not_dropped() {
-    // exact needs about two seconds on hexagon_given; 20 ms is far too little.
-    let inst = library("hexagon_given.toml");
-    let mut s = settings(&["exact", "leader"]);
-    s.time_limit = Some(Duration::from_millis(20));
+    let inst = library("two_robots.toml");
+    let mut s = settings(&["exact", "relaxed"]);
+    s.lookup = sleepy_lookup;
+    s.time_limit = Some(Duration::from_millis(50));
     let rows = compare::run(std::slice::from_ref(&inst), &s, &no_progress).unwrap();
     assert_eq!(rows.len(), 2);
     let exact = &rows[0];
     assert_eq!(exact.planner, "exact");
-    assert_eq!(exact.status, compare::TIMEOUT);
+    assert_eq!(exact.status, RunStatus::Timeout);
     assert!(!exact.solved);
-    assert!(exact.time_ms.unwrap() >= 20.0, "{exact:?}");
+    assert!(exact.time_ms.unwrap() >= 50.0, "{exact:?}");
     assert!(exact.steps.is_none() && exact.objective.is_none());
-    assert!(exact.reason.contains("0.02 s"), "{}", exact.reason);
-    // The leader baseline is fast and still gets its row.
-    assert_ne!(rows[1].status, compare::TIMEOUT);
+    assert!(exact.reason.contains("0.05 s"), "{}", exact.reason);
     let aggs = compare::aggregate(&rows, &s.planners);
     let a = aggs.iter().find(|a| a.planner == "exact").unwrap();
     assert_eq!((a.runs, a.timeout, a.solved), (1, 1, 0));
-    assert!(a.median_time_ms.unwrap() >= 20.0);
+    assert!(a.median_time_ms.unwrap() >= 50.0);
 }
 
 #[test]
 fn gaps_are_to_the_best_verified_run_of_the_same_kind() {
-    let inst = Instance {
+    let inst = Case {
         name: "p".into(),
         set: "library".into(),
         seed: None,
         robots: 2,
         problem: Err("synthetic".into()),
     };
-    let row = |planner: &str, status: &str, objective: f64| {
+    let row = |planner: &str, status: RunStatus, objective: f64| {
         let mut r = RunRow::invalid(&inst, planner, 1, "");
-        r.status = status.into();
-        r.solved = matches!(status, "solved" | "approximate");
+        r.status = status;
+        r.solved = status.is_verified();
         r.objective = Some(objective);
         r
     };
     // Durations win over RMS errors; the unverified run's shorter duration does not count.
     let mut rows = vec![
-        row("leader", "failed verification", 5.0),
-        row("relaxed", "solved", 12.0),
-        row("exact", "solved", 10.0),
-        row("maneuver", "approximate", 0.5),
+        row("leader", RunStatus::FailedVerification, 5.0),
+        row("relaxed", RunStatus::Solved, 12.0),
+        row("exact", RunStatus::Solved, 10.0),
+        row("maneuver", RunStatus::Approximate, 0.5),
     ];
     compare::fill_gaps(&mut rows);
     assert_eq!(rows[0].gap, None);
@@ -143,18 +168,18 @@ fn gaps_are_to_the_best_verified_run_of_the_same_kind() {
     assert_eq!(rows[3].gap, None);
     // Without an exact solution, RMS errors are compared; ties go to exact.
     let mut rows = vec![
-        row("relaxed", "approximate", 2.0),
-        row("exact", "approximate", 2.0),
-        row("leader", "approximate", 3.0),
+        row("relaxed", RunStatus::Approximate, 2.0),
+        row("exact", RunStatus::Approximate, 2.0),
+        row("leader", RunStatus::Approximate, 3.0),
     ];
     compare::fill_gaps(&mut rows);
     assert_eq!(rows[0].best_by.as_deref(), Some("exact"));
     assert_eq!(rows[0].gap, Some(0.0));
     assert_eq!(rows[2].gap, Some(0.5));
     // Problems are separate.
-    let mut other = row("relaxed", "solved", 1.0);
+    let mut other = row("relaxed", RunStatus::Solved, 1.0);
     other.problem = "q".into();
-    let mut rows = vec![row("relaxed", "solved", 4.0), other];
+    let mut rows = vec![row("relaxed", RunStatus::Solved, 4.0), other];
     compare::fill_gaps(&mut rows);
     assert_eq!(rows[0].gap, Some(0.0));
     assert_eq!(rows[1].gap, Some(0.0));
@@ -238,7 +263,7 @@ fn the_aggregates_match_the_rows() {
     assert_eq!(rows.len(), 2 * (3 * 19 - big));
     assert!(rows
         .iter()
-        .all(|r| r.planner != "exact" || r.robots <= 4 || r.status == "invalid"));
+        .all(|r| r.planner != "exact" || r.robots <= 4 || r.status == RunStatus::Invalid));
     assert!(rows
         .iter()
         .filter(|r| r.set != "library")
@@ -294,25 +319,27 @@ fn the_aggregates_match_the_rows() {
             Some(solved.len() as f64 / mine.len() as f64),
             &what,
         );
-        let count = |s: &str| mine.iter().filter(|r| r.status == s).count();
-        assert_eq!(a.exact, count("solved"), "{what}");
-        assert_eq!(a.approximate, count("approximate"), "{what}");
+        let count = |s: RunStatus| mine.iter().filter(|r| r.status == s).count();
+        assert_eq!(a.exact, count(RunStatus::Solved), "{what}");
+        assert_eq!(a.approximate, count(RunStatus::Approximate), "{what}");
         assert_eq!(a.exact + a.approximate, a.solved, "{what}");
-        assert_eq!(a.infeasible, count("infeasible"), "{what}");
+        assert_eq!(a.infeasible, count(RunStatus::Infeasible), "{what}");
         assert_eq!(
             a.failed_verification,
-            count("failed verification"),
+            count(RunStatus::FailedVerification),
             "{what}"
         );
-        assert_eq!(a.failed, count("failed"), "{what}");
-        assert_eq!(a.timeout, count("timeout"), "{what}");
-        assert_eq!(a.invalid, count("invalid"), "{what}");
+        assert_eq!(a.failed, count(RunStatus::Failed), "{what}");
+        assert_eq!(a.too_large, count(RunStatus::TooLarge), "{what}");
+        assert_eq!(a.timeout, count(RunStatus::Timeout), "{what}");
+        assert_eq!(a.invalid, count(RunStatus::Invalid), "{what}");
         assert_eq!(
             a.runs,
             a.solved
                 + a.infeasible
                 + a.failed_verification
                 + a.failed
+                + a.too_large
                 + a.timeout
                 + a.panic
                 + a.invalid,
@@ -345,9 +372,16 @@ fn the_aggregates_match_the_rows() {
             .find(|r| r.problem == problem && r.planner == planner && r.run == 1)
             .unwrap()
     };
-    assert_eq!(row("two_robots", "leader").status, "failed verification");
+    assert_eq!(
+        row("two_robots", "leader").status,
+        RunStatus::FailedVerification
+    );
+    assert!(!row("two_robots", "leader").violations.is_empty());
     assert!(!row("two_robots", "leader").solved);
-    assert_eq!(row("crowded_start", "relaxed").status, "infeasible");
+    assert_eq!(
+        row("crowded_start", "relaxed").status,
+        RunStatus::Infeasible
+    );
     assert!(row("triangle", "exact").solved);
     // Gaps are to the best verified run of the problem.
     for r in rows.iter().filter(|r| r.gap.is_some()) {
@@ -375,10 +409,12 @@ fn the_aggregates_match_the_rows() {
     for name in ["time.svg", "steps.svg"] {
         let svg = std::fs::read_to_string(dir.path().join(name)).unwrap();
         assert!(svg.starts_with("<svg ") && svg.trim_end().ends_with("</svg>"));
-        assert_eq!(svg.matches("<g ").count(), 3, "{name}: one box per planner");
-        assert_eq!(svg.matches("<g ").count(), svg.matches("</g>").count());
+        assert!(svg.contains("<title>") && svg.contains("<desc>"), "{name}");
+        let boxes = svg.matches(r##"fill="#DCE9F5""##).count();
+        assert_eq!(boxes, 3, "{name}: one box per planner");
         for p in planners {
-            assert!(svg.contains(&format!(">{p}</text>")), "{name}: {p}");
+            // plotters writes a text element's content on a line of its own.
+            assert!(svg.contains(&format!(">\n{p}\n</text>")), "{name}: {p}");
         }
     }
 }
@@ -431,17 +467,17 @@ fn generate_writes_reproducible_files_that_compare_reads() {
         let x = std::fs::read(a.path().join(name)).unwrap();
         assert_eq!(x, std::fs::read(b.path().join(name)).unwrap(), "{name}");
         // A file read back is the instance generated in memory.
-        let file = Instance::from_file(&a.path().join(name));
-        let (kind, n, seed) = compare::parse_generated_name(&file.name).unwrap();
+        let file = Case::from_file(&a.path().join(name));
+        let (kind, n, seed) = generate::parse_name(&file.name).unwrap();
         assert_eq!((file.set.as_str(), file.seed), (kind.as_str(), Some(seed)));
-        let memory = Instance::generated(kind, n, seed);
+        let memory = Case::generated(kind, n, seed);
         assert_eq!(
             file.problem.as_deref().unwrap(),
             memory.problem.as_deref().unwrap()
         );
     }
     assert_eq!(
-        compare::generated_instances(&[InstanceKind::Reverse], &[3, 20], 5, 2).len(),
+        compare::generated_cases(&[InstanceKind::Reverse], &[3, 20], 5, 2).len(),
         2,
         "the reverse kind is generated once per seed"
     );
