@@ -334,11 +334,7 @@ fn solve_one(problem: &Problem, name: &str, settings: &Settings) -> Outcome {
             }
         }
         Err(panic) => {
-            let msg = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "no message".into());
+            let msg = panic_message(panic.as_ref());
             let why = format!("the planner panicked: {msg}");
             let mut row = SummaryRow::refused(&problem.name, name, why.clone());
             row.status = Status::Failed;
@@ -350,6 +346,15 @@ fn solve_one(problem: &Problem, name: &str, settings: &Settings) -> Outcome {
             }
         }
     }
+}
+
+/// The message a panic carried (its `&str` or `String` payload).
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "no message".into())
 }
 
 #[cfg(test)]

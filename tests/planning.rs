@@ -119,10 +119,17 @@ fn given_starts_with_free_pose_are_approximate_and_verified() {
         assert_eq!(r.status, Status::Approximate, "{file}: {:?}", r.reason);
         let v = r.verification.as_ref().unwrap();
         assert!(v.passed(), "{file}: {:?}", v.violations);
-        // The reported error is the simulated one.
         let planned = r.reason.as_deref().unwrap();
-        assert!(planned.contains("least pattern error"));
+        assert!(planned.contains("pattern error"), "{planned}");
+        // The reported error (the RMS objective) is the simulated one.
+        let n = v.errors.len() as f64;
+        let simulated = (v.errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt();
         assert!(r.objective.unwrap() > 0.0);
+        assert!(
+            (r.objective.unwrap() - simulated).abs() < 1e-6,
+            "{file}: reported {} mm, simulated {simulated} mm",
+            r.objective.unwrap()
+        );
     }
 }
 
