@@ -92,6 +92,13 @@ impl Report {
 
 /// Plan `problem` with `planner`, then verify by simulation.
 pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
+    solve_within(problem, planner, None)
+}
+
+/// [`solve`] with a budget: planning stops at `deadline` (every conic solve gets the time
+/// left as Clarabel's time limit, and the searches return their best so far), then the plan is
+/// made in whole steps and verified as always.
+pub fn solve_within(problem: &Problem, planner: &dyn Planner, deadline: Option<Instant>) -> Report {
     if let Some(why) = planner.not_applicable(problem) {
         return Report::without_plan(
             &problem.name,
@@ -101,7 +108,7 @@ pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
             0.0,
         );
     }
-    let first = solve_with_room(problem, planner, 0.0);
+    let first = solve_with_room(problem, planner, 0.0, deadline);
     // Repair: a plan whose split tumbles strayed out of the workspace is planned again with
     // room for them at every tumble leg.
     let strayed = first.status == Status::FailedVerification
@@ -111,7 +118,7 @@ pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
     if !strayed {
         return first;
     }
-    let mut second = solve_with_room(problem, planner, 0.5);
+    let mut second = solve_with_room(problem, planner, 0.5, deadline);
     second.solve_ms += first.solve_ms;
     if matches!(second.status, Status::Solved | Status::Approximate) {
         second.notes.push(
@@ -123,10 +130,16 @@ pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
     }
 }
 
-fn solve_with_room(problem: &Problem, planner: &dyn Planner, tumble_room: f64) -> Report {
+fn solve_with_room(
+    problem: &Problem,
+    planner: &dyn Planner,
+    tumble_room: f64,
+    deadline: Option<Instant>,
+) -> Report {
     let clock = Instant::now();
     let mut inst = Instance::new(problem);
     inst.tumble_room = tumble_room;
+    inst.deadline = deadline;
     let name = planner.name();
     let ms = |c: &Instant| c.elapsed().as_secs_f64() * 1e3;
     if let Some(why) = precheck(&inst) {

@@ -192,3 +192,19 @@ fn leader_baseline_reports_its_shortfalls_honestly() {
         );
     }
 }
+
+#[test]
+fn a_spent_budget_stops_the_search_and_says_so() {
+    let problem =
+        magswarm::load_problem(&crate::util::root().join("problems/hexagon.toml")).unwrap();
+    let now = Some(std::time::Instant::now());
+    let exact = pipeline::solve_within(&problem, plan::planner("exact").unwrap().as_ref(), now);
+    assert_eq!(exact.status, Status::Failed, "{:?}", exact.reason);
+    assert!(exact.reason.unwrap().contains("budget ran out"));
+    assert!(!exact.optimal);
+    let relaxed = pipeline::solve_within(&problem, plan::planner("relaxed").unwrap().as_ref(), now);
+    assert!(!relaxed.optimal, "a cut search proves nothing");
+    if relaxed.status.verified() {
+        assert!(relaxed.notes.iter().any(|n| n.contains("budget ran out")));
+    }
+}

@@ -92,6 +92,10 @@ impl Drop for Ticket {
     }
 }
 
+/// Share of a run's time limit given to planning as its budget; the rest is for whole steps and
+/// verification. A run that still passes the limit is recorded as a timeout.
+const PLANNING_SHARE: f64 = 0.8;
+
 enum Outcome {
     Row(Box<RunRow>),
     Panic(String, f64),
@@ -127,7 +131,9 @@ fn run_once(
             let clock = Instant::now();
             let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 let p = lookup(&name).expect("planner names are checked first");
-                crate::pipeline::solve(&problem, p.as_ref())
+                // The planner stops itself at the limit; the harness waits a little longer.
+                let deadline = limit.map(|l| clock + l.mul_f64(PLANNING_SHARE));
+                crate::pipeline::solve_within(&problem, p.as_ref(), deadline)
             }));
             let ms = clock.elapsed().as_secs_f64() * 1e3;
             let outcome = match result {

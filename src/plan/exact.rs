@@ -51,7 +51,8 @@ pub fn all_choices(inst: &Instance, limit: usize) -> (Vec<Choice>, bool) {
 }
 
 /// The best choice and its solution, whether every solve was convex, and the runners-up.
-pub type Best = (Choice, Continuous, bool, Vec<(Choice, Continuous)>);
+/// The last flag tells whether the budget cut the enumeration short.
+pub type Best = (Choice, Continuous, bool, Vec<(Choice, Continuous)>, bool);
 
 /// The best of `choices` by (least error, then least time); the flag tells whether every
 /// continuous solve was convex (so the best is a true optimum).
@@ -59,7 +60,12 @@ pub fn best_of(inst: &Instance, choices: &[Choice]) -> Result<Best, PlanError> {
     let mut errors = Vec::with_capacity(choices.len());
     let mut reason = None;
     let mut solver_trouble: Option<String> = None;
+    let mut cut = false;
     for c in choices {
+        if inst.out_of_time() {
+            cut = true;
+            break;
+        }
         match continuous::min_error(inst, c) {
             Ok(e) => errors.push(Some(e)),
             Err(ContinuousFailure::Infeasible(why)) => {
@@ -78,6 +84,13 @@ pub fn best_of(inst: &Instance, choices: &[Choice]) -> Result<Best, PlanError> {
         .map(|e| e.0)
         .fold(f64::INFINITY, f64::min);
     if !best_error.is_finite() {
+        if cut {
+            return Err(PlanError::Failed(format!(
+                "the budget ran out after {} of {} discrete choices, none feasible",
+                errors.len(),
+                choices.len()
+            )));
+        }
         // Infeasible only when every choice was certified so; solver trouble proves nothing.
         if let Some(why) = solver_trouble {
             return Err(PlanError::Failed(format!(
@@ -103,6 +116,10 @@ pub fn best_of(inst: &Instance, choices: &[Choice]) -> Result<Best, PlanError> {
         let Some((e, state)) = e else { continue };
         if *e > bound + tolerance {
             continue;
+        }
+        if inst.out_of_time() && best.is_some() {
+            cut = true;
+            break;
         }
         let timed = continuous::min_time(inst, c, bound, state.clone());
         match &timed {
@@ -137,7 +154,7 @@ pub fn best_of(inst: &Instance, choices: &[Choice]) -> Result<Best, PlanError> {
     ranked.retain(|(c, _)| *c != choice);
     ranked.sort_by(|a, b| a.1.time_steps.total_cmp(&b.1.time_steps));
     ranked.truncate(3);
-    Ok((choice, sol, convex, ranked))
+    Ok((choice, sol, convex, ranked, cut))
 }
 
 impl Planner for Exact {
@@ -163,8 +180,13 @@ impl Planner for Exact {
             ));
         }
         let (choices, whole) = all_choices(inst, self.max_choices);
-        let (choice, sol, convex, alternatives) = best_of(inst, &choices)?;
+        let (choice, sol, convex, alternatives, cut) = best_of(inst, &choices)?;
         let mut notes = Vec::new();
+        if cut {
+            notes.push(
+                "the budget ran out before every choice was solved: not a proven optimum".into(),
+            );
+        }
         if !whole {
             notes.push(format!(
                 "enumeration cut at {} discrete choices: not a proven optimum",
@@ -177,7 +199,14 @@ impl Planner for Exact {
                     .into(),
             );
         }
-        let optimal = whole && convex;
+        let optimal = whole && convex && !cut;
+        let stop = if cut {
+            super::Stop::Budget
+        } else if !whole {
+            super::Stop::ChoiceLimit
+        } else {
+            super::Stop::Complete
+        };
         let lower_bound = optimal.then_some(if sol.error_sq > 0.0 {
             sol.error_sq
         } else {
@@ -190,6 +219,7 @@ impl Planner for Exact {
             optimal,
             notes,
             alternatives,
+            stop,
         })
     }
 }

@@ -152,6 +152,7 @@ impl Planner for Leader {
             optimal: false,
             notes,
             alternatives: Vec::new(),
+            stop: Default::default(),
         })
     }
 }

@@ -97,6 +97,7 @@ impl Planner for Maneuver {
                 optimal: false,
                 notes: Vec::new(),
                 alternatives: Vec::new(),
+                stop: Default::default(),
             });
         }
         let margins: Vec<f64> = base
@@ -212,6 +213,7 @@ impl Planner for Maneuver {
             optimal: false,
             notes,
             alternatives: Vec::new(),
+            stop: Default::default(),
         })
     }
 }

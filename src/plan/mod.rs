@@ -37,6 +37,20 @@ pub struct Candidate {
     /// Runners-up by the continuous model, also turned into whole steps; the best verified
     /// plan of all is reported.
     pub alternatives: Vec<(Choice, Continuous)>,
+    /// Why the search ended.
+    pub stop: Stop,
+}
+
+/// Why a planner's search ended (as argmin's termination reasons).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Stop {
+    /// It ran to its end.
+    #[default]
+    Complete,
+    /// The budget (the instance's deadline) was spent: the best found so far is returned.
+    Budget,
+    /// The enumeration reached its cap on discrete choices.
+    ChoiceLimit,
 }
 
 /// Why a planner returned nothing.

@@ -14,7 +14,7 @@
 use super::choices::{self, assignment_is_free, kind_columns, open_slots};
 use super::continuous::{self, min_radius, start_in_region, Choice, Continuous, EXACT_ERROR_SQ};
 use super::instance::Instance;
-use super::{Candidate, PlanError, Planner};
+use super::{Candidate, PlanError, Planner, Stop};
 use crate::geometry::Point;
 use crate::sim::heading_vector;
 use crate::solver::{Linear, Program, SolveStatus};
@@ -811,6 +811,7 @@ impl Planner for Relaxed {
                 optimal: lb.is_some(),
                 notes: Vec::new(),
                 alternatives: Vec::new(),
+                stop: Stop::Complete,
             });
         }
         let sec = Sectors::new(inst, self.sectors);
@@ -862,7 +863,15 @@ impl Planner for Relaxed {
                 _ => s.error_sq <= error_bound * 1.01 + 1e-9,
             })
         };
-        if !closes_gap(&best) && n <= DIVE_MAX_ROBOTS {
+        // Each improvement below runs only while the budget lasts.
+        let mut stop = Stop::Complete;
+        let mut time_left = || {
+            if inst.out_of_time() {
+                stop = Stop::Budget;
+            }
+            stop == Stop::Complete
+        };
+        if !closes_gap(&best) && n <= DIVE_MAX_ROBOTS && time_left() {
             if let Some(fix) = dive(inst, &sec, 4 * (n + 1)) {
                 consider(fixed_choice(inst, &fix), &mut best);
             }
@@ -891,7 +900,7 @@ impl Planner for Relaxed {
             self.swap_budget
         };
         let mut improved = true;
-        while improved && budget > 0 {
+        while improved && budget > 0 && time_left() {
             improved = false;
             'pairs: for i in 0..n {
                 for j in i + 1..n {
@@ -934,9 +943,9 @@ impl Planner for Relaxed {
                 }
             }
         }
-        if assign {
+        if assign && time_left() {
             (choice, sol) = reassign(inst, choice, sol);
-            if n <= DIVE_MAX_ROBOTS {
+            if n <= DIVE_MAX_ROBOTS && time_left() {
                 (choice, sol) = deeper_moves(inst, choice, sol, self.swap_budget);
             }
         }
@@ -947,6 +956,9 @@ impl Planner for Relaxed {
             (true, false) => Some(error_bound),
         };
         let mut notes = Vec::new();
+        if stop == Stop::Budget {
+            notes.push("the budget ran out before the search ended".into());
+        }
         if !equal_tumbles {
             notes.push("inventory kinds differ in tumble length: the relaxation uses their mean, so it proves no bound".into());
         }
@@ -962,6 +974,7 @@ impl Planner for Relaxed {
             optimal,
             alternatives,
             notes,
+            stop,
         })
     }
 }
