@@ -14,6 +14,10 @@ use std::time::Instant;
 
 pub use crate::status::Status;
 
+/// Room (in tumble lengths) kept from the walls at every tumble leg when a plan whose split
+/// tumbles left the workspace is planned again.
+const REPAIR_TUMBLE_ROOM: f64 = 0.5;
+
 /// Everything known about one problem solved by one planner.
 #[derive(Debug, Clone)]
 pub struct Report {
@@ -118,7 +122,7 @@ pub fn solve_within(problem: &Problem, planner: &dyn Planner, deadline: Option<I
     if !strayed {
         return first;
     }
-    let mut second = solve_with_room(problem, planner, 0.5, deadline);
+    let mut second = solve_with_room(problem, planner, REPAIR_TUMBLE_ROOM, deadline);
     second.solve_ms += first.solve_ms;
     if matches!(second.status, Status::Solved | Status::Approximate) {
         second.notes.push(

@@ -8,6 +8,10 @@ use crate::status::Status;
 /// Final error below which a robot counts as on its target (mm).
 pub const EXACT_TOLERANCE_MM: f64 = 1e-6;
 
+/// The paper's coils make above 10 mT: the default field, and the field the default turn
+/// counts are sized for at the current limit.
+pub const PAPER_FIELD_MT: f64 = 10.0;
+
 /// The rectangular workspace, centred on the origin (mm).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Workspace {
@@ -214,7 +218,7 @@ impl Default for Limits {
             sweep_max_deg: 45.0,
             turn_in_place: true,
             step_rate_hz: 2.0,
-            field_mt: 10.0,
+            field_mt: PAPER_FIELD_MT,
             lift_elevation_deg: 30.0,
             min_distance_mm: 0.0,
         }
@@ -268,7 +272,7 @@ impl CoilSystem {
         let axis = |d: f64, sep: f64| CoilPair {
             radius_mm: d / 2.0,
             separation_mm: sep,
-            turns: CoilPair::turns_for(d / 2.0, sep, 10.0, current_limit_a),
+            turns: CoilPair::turns_for(d / 2.0, sep, PAPER_FIELD_MT, current_limit_a),
         };
         CoilSystem {
             axes: [axis(390.0, 240.0), axis(305.0, 190.0), axis(225.0, 110.0)],

@@ -6,7 +6,7 @@ use crate::geometry::Point;
 use crate::geometry::Polygon;
 use crate::problem::{
     Assignment, CoilPair, CoilSystem, Expectation, Interval, InventoryItem, Limits, Obstacle,
-    Pattern, Problem, Region2, RobotSlot, Shape, StartRegion, Targets, Workspace,
+    Pattern, Problem, Region2, RobotSlot, Shape, StartRegion, Targets, Workspace, PAPER_FIELD_MT,
 };
 use crate::robot::Design;
 use crate::status::Status;
@@ -920,7 +920,7 @@ fn coils(check: &mut Checker, raw: &RawCoils) -> Option<CoilSystem> {
     let limit = current_limit_a.unwrap_or(base.current_limit_a);
     // Default turns: enough for 10 mT at the current limit.
     let mut axes = base.axes.map(|a| CoilPair {
-        turns: CoilPair::turns_for(a.radius_mm, a.separation_mm, 10.0, limit),
+        turns: CoilPair::turns_for(a.radius_mm, a.separation_mm, PAPER_FIELD_MT, limit),
         ..a
     });
     let mut ok = true;
@@ -950,7 +950,12 @@ fn coils(check: &mut Checker, raw: &RawCoils) -> Option<CoilSystem> {
         };
         let turns = match pair.and_then(|p| p.turns) {
             Some(t) => check.within(&format!("coils.{name}.turns"), t, &ranges::COIL_TURNS),
-            None => Some(CoilPair::turns_for(radius_mm, separation_mm, 10.0, limit)),
+            None => Some(CoilPair::turns_for(
+                radius_mm,
+                separation_mm,
+                PAPER_FIELD_MT,
+                limit,
+            )),
         };
         let Some(turns) = turns else {
             ok = false;

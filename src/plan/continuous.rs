@@ -107,6 +107,11 @@ pub enum ContinuousFailure {
 
 /// Squared planned error below which a plan counts as exact (mm^2): the interior-point
 /// solver's own accuracy; the polish step then removes the residual.
+/// Rounds of linearised distance cuts (solve, cut the pairs that came too close, solve again).
+const MAX_CUT_ROUNDS: usize = 10;
+/// Turns (deg) tried for new cuts when the cuts at the pairs' current directions make the
+/// program infeasible.
+const CUT_TURNS_DEG: [f64; 8] = [60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 30.0, -30.0];
 pub const EXACT_ERROR_SQ: f64 = 1e-9;
 
 struct Vars {
@@ -434,7 +439,7 @@ impl Model<'_> {
         let mut pending: Vec<Cut> = Vec::new();
         let r_min = self.min_radius();
         let free_rotation = !self.inst.rotation_deg.is_fixed();
-        for _round in 0..10 {
+        for _round in 0..MAX_CUT_ROUNDS {
             let attempt = |extra: &[Cut], state: &Linearisation| {
                 let mut all = state.clone();
                 all.cuts.extend_from_slice(extra);
@@ -445,7 +450,7 @@ impl Model<'_> {
             if sol.status == SolveStatus::Infeasible && !pending.is_empty() {
                 // A cut at the current direction can be the wrong side to push a pair apart
                 // (a narrow start band, say): try the new cuts turned.
-                for angle in [60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 30.0, -30.0] {
+                for angle in CUT_TURNS_DEG {
                     let turned: Vec<Cut> = pending
                         .iter()
                         .map(|c| Cut {
@@ -575,13 +580,16 @@ pub fn min_time(
     Ok(out)
 }
 
+/// Rounds of polishing an exact solution (each removes the residual left by the last).
+const POLISH_ROUNDS: usize = 2;
+
 /// Remove the interior-point solver's residual (about 1e-8 relative) from an exact solution, so
 /// the targets are met to rounding: designed starts absorb it directly; otherwise the last
 /// walk and tumble legs and the free pose take the least-norm correction (SVD).
 fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous) {
     let robots = &choice.robots;
     let n = robots.len();
-    for _ in 0..2 {
+    for _ in 0..POLISH_ROUNDS {
         let residual = out.residuals(robots);
         for ((slot, start), r) in inst.slots.iter().zip(out.starts.iter_mut()).zip(&residual) {
             if slot.start.is_none() {

@@ -15,6 +15,8 @@ pub struct Exact {
     pub max_choices: usize,
     /// Largest swarm enumerated; larger problems are reported `too large`. Default 12.
     pub max_robots: usize,
+    /// Runners-up handed on to be made in whole steps. Default 3.
+    pub runners_up: usize,
 }
 
 impl Default for Exact {
@@ -22,6 +24,7 @@ impl Default for Exact {
         Exact {
             max_choices: 50_000,
             max_robots: 12,
+            runners_up: 3,
         }
     }
 }
@@ -56,7 +59,7 @@ pub type Best = (Choice, Continuous, bool, Vec<(Choice, Continuous)>, bool);
 
 /// The best of `choices` by (least error, then least time); the flag tells whether every
 /// continuous solve was convex (so the best is a true optimum).
-pub fn best_of(inst: &Instance, choices: &[Choice]) -> Result<Best, PlanError> {
+pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best, PlanError> {
     let mut errors = Vec::with_capacity(choices.len());
     let mut reason = None;
     let mut solver_trouble: Option<String> = None;
@@ -153,7 +156,7 @@ pub fn best_of(inst: &Instance, choices: &[Choice]) -> Result<Best, PlanError> {
     // Runners-up: the next three by time.
     ranked.retain(|(c, _)| *c != choice);
     ranked.sort_by(|a, b| a.1.time_steps.total_cmp(&b.1.time_steps));
-    ranked.truncate(3);
+    ranked.truncate(keep);
     Ok((choice, sol, convex, ranked, cut))
 }
 
@@ -180,7 +183,7 @@ impl Planner for Exact {
             ));
         }
         let (choices, whole) = all_choices(inst, self.max_choices);
-        let (choice, sol, convex, alternatives, cut) = best_of(inst, &choices)?;
+        let (choice, sol, convex, alternatives, cut) = best_of(inst, &choices, self.runners_up)?;
         let mut notes = Vec::new();
         if cut {
             notes.push(

@@ -16,15 +16,20 @@ use super::relaxed::Relaxed;
 use super::{Candidate, PlanError, Planner};
 
 /// Settings of the maneuver planner.
-#[derive(Debug, Clone)]
 pub struct Maneuver {
-    /// Most box chains (with their leg assignments) solved.
+    /// Most box chains (with their leg assignments) solved. Default 400.
     pub max_chains: usize,
+    /// The planner that makes the discrete choices (separations, assignment) before the
+    /// obstacles are planned around. Default [`Relaxed`].
+    pub inner: Box<dyn Planner>,
 }
 
 impl Default for Maneuver {
     fn default() -> Self {
-        Maneuver { max_chains: 400 }
+        Maneuver {
+            max_chains: 400,
+            inner: Box::new(Relaxed::default()),
+        }
     }
 }
 
@@ -86,7 +91,7 @@ impl Planner for Maneuver {
         let base = if open_slots(inst).is_empty() && !assignment_is_free(inst) {
             choices::choice(inst, &[], (0..n).collect())
         } else {
-            Relaxed::default().plan(inst)?.choice
+            self.inner.plan(inst)?.choice
         };
         if inst.obstacles.is_empty() {
             let sol = continuous::solve(inst, &base)?;

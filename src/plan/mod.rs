@@ -141,6 +141,10 @@ impl Plan {
 /// A leg that moves no robot farther than this (mm) is solver noise: a tenth of the exactness
 /// tolerance.
 const NOISE_MM: f64 = EXACT_TOLERANCE_MM / 10.0;
+/// Walk legs shorter than this (unit robot, mm) are folded into the longest walk leg.
+const WALK_FOLD_UNITS: f64 = 0.02;
+/// Tumble legs shorter than this (unit tumbles) are folded into the longest tumble leg.
+const TUMBLE_FOLD_UNITS: f64 = 0.05;
 
 /// The reason of planners that plan without obstacles, for a problem that has some.
 pub(crate) fn ignores_obstacles(problem: &crate::problem::Problem) -> Option<String> {
@@ -170,7 +174,11 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, PlanError> 
     // leg that moves no robot by NOISE_MM is dropped.
     let mut legs = cont.legs.clone();
     for walk in [true, false] {
-        let small = if walk { 0.02 } else { 0.05 };
+        let small = if walk {
+            WALK_FOLD_UNITS
+        } else {
+            TUMBLE_FOLD_UNITS
+        };
         let longest = (0..legs.len())
             .filter(|&k| legs[k].walk == walk)
             .max_by(|&a, &b| legs[a].d.norm().total_cmp(&legs[b].d.norm()));

@@ -22,12 +22,26 @@ use crate::solver::{Linear, Program, SolveStatus};
 /// Settings of the relaxed planner.
 #[derive(Debug, Clone)]
 pub struct Relaxed {
-    /// Sectors the full circle of directions is split into (each < 180 degrees).
+    /// Sectors the full circle of directions is split into (each < 180 degrees). Default 8.
     pub sectors: usize,
-    /// Sectors whose solutions are rounded and repaired.
+    /// Sectors whose solutions are rounded and repaired. Default 2.
     pub rounded: usize,
-    /// Most continuous re-solves spent on pairwise swaps.
+    /// Swarms of at most this many robots round every sector instead. Default 6.
+    pub round_every_sector_up_to: usize,
+    /// Most continuous re-solves spent on pairwise swaps. Default 40.
     pub swap_budget: usize,
+    /// A plan within this relative distance of the relaxation's bound closes the gap (no dive,
+    /// no swaps). Default 0.01.
+    pub gap_tolerance: f64,
+    /// Largest swarm the planner dives for (branches on the discrete choices); larger ones only
+    /// round. Default 12.
+    pub dive_max_robots: usize,
+    /// Relaxations a dive may solve, per robot (plus one). Default 4.
+    pub dive_solves_per_robot: usize,
+    /// Rounds of reassigning vertices to the robots' final places. Default 8.
+    pub reassign_rounds: usize,
+    /// Runners-up handed on to be made in whole steps. Default 3.
+    pub runners_up: usize,
 }
 
 impl Default for Relaxed {
@@ -35,7 +49,13 @@ impl Default for Relaxed {
         Relaxed {
             sectors: 8,
             rounded: 2,
+            round_every_sector_up_to: 6,
             swap_budget: 40,
+            gap_tolerance: 0.01,
+            dive_max_robots: 12,
+            dive_solves_per_robot: 4,
+            reassign_rounds: 8,
+            runners_up: 3,
         }
     }
 }
@@ -670,9 +690,14 @@ fn fixed_choice(inst: &Instance, fix: &Fixings) -> Choice {
 /// Alternate between the continuous part and the assignment: with the motion fixed, give each
 /// robot the vertex nearest its final position (Hungarian method on squared distances), re-solve,
 /// and keep going while the plan improves.
-fn reassign(inst: &Instance, mut choice: Choice, mut sol: Continuous) -> (Choice, Continuous) {
+fn reassign(
+    inst: &Instance,
+    mut choice: Choice,
+    mut sol: Continuous,
+    rounds: usize,
+) -> (Choice, Continuous) {
     let n = inst.n();
-    for _ in 0..8 {
+    for _ in 0..rounds {
         let mut vertex_target = vec![Point::zeros(); n];
         for (i, &k) in choice.vertex_of.iter().enumerate() {
             vertex_target[k] = sol.targets[i];
@@ -766,16 +791,14 @@ fn runners_up(
     mut pool: Vec<(Choice, Continuous)>,
     chosen: &Choice,
     sol: &Continuous,
+    keep: usize,
 ) -> Vec<(Choice, Continuous)> {
     pool.retain(|(c, s)| c != chosen && s.error_sq <= sol.error_sq * (1.0 + 1e-6) + EXACT_ERROR_SQ);
     pool.sort_by(|a, b| a.1.time_steps.total_cmp(&b.1.time_steps));
     pool.dedup_by(|a, b| a.0 == b.0);
-    pool.truncate(3);
+    pool.truncate(keep);
     pool
 }
-
-/// Largest swarm the relaxed planner dives for; larger ones only round.
-const DIVE_MAX_ROBOTS: usize = 12;
 
 impl Planner for Relaxed {
     fn name(&self) -> &'static str {
@@ -849,7 +872,7 @@ impl Planner for Relaxed {
             }
         };
         // Small swarms can afford to round every sector's solution.
-        let rounded = if n <= 6 {
+        let rounded = if n <= self.round_every_sector_up_to {
             relaxations.len()
         } else {
             self.rounded
@@ -859,8 +882,10 @@ impl Planner for Relaxed {
         }
         let closes_gap = |b: &Option<(Choice, Continuous)>| {
             b.as_ref().is_some_and(|(_, s)| match time_bound {
-                Some(t) if s.error_sq == 0.0 => s.time_steps <= t * 1.01 + 1e-9,
-                _ => s.error_sq <= error_bound * 1.01 + 1e-9,
+                Some(t) if s.error_sq == 0.0 => {
+                    s.time_steps <= t * (1.0 + self.gap_tolerance) + 1e-9
+                }
+                _ => s.error_sq <= error_bound * (1.0 + self.gap_tolerance) + 1e-9,
             })
         };
         // Each improvement below runs only while the budget lasts.
@@ -871,8 +896,8 @@ impl Planner for Relaxed {
             }
             stop == Stop::Complete
         };
-        if !closes_gap(&best) && n <= DIVE_MAX_ROBOTS && time_left() {
-            if let Some(fix) = dive(inst, &sec, 4 * (n + 1)) {
+        if !closes_gap(&best) && n <= self.dive_max_robots && time_left() {
+            if let Some(fix) = dive(inst, &sec, self.dive_solves_per_robot * (n + 1)) {
                 consider(fixed_choice(inst, &fix), &mut best);
             }
         }
@@ -944,8 +969,8 @@ impl Planner for Relaxed {
             }
         }
         if assign && time_left() {
-            (choice, sol) = reassign(inst, choice, sol);
-            if n <= DIVE_MAX_ROBOTS && time_left() {
+            (choice, sol) = reassign(inst, choice, sol, self.reassign_rounds);
+            if n <= self.dive_max_robots && time_left() {
                 (choice, sol) = deeper_moves(inst, choice, sol, self.swap_budget);
             }
         }
@@ -966,7 +991,7 @@ impl Planner for Relaxed {
             let obj = if exact { sol.time_steps } else { sol.error_sq };
             obj <= lb * (1.0 + 1e-6) + 1e-9
         });
-        let alternatives = runners_up(pool, &choice, &sol);
+        let alternatives = runners_up(pool, &choice, &sol, self.runners_up);
         Ok(Candidate {
             choice,
             continuous: sol,

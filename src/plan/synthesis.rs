@@ -394,17 +394,23 @@ fn gadget_ok(delta: f64, lo: f64, hi: f64) -> bool {
     ok(a) && ok(b)
 }
 
+/// Most equal gadget turns a turn is split into.
+const MAX_EQUAL_GADGETS: usize = 8;
+/// Grid (deg) on which the first of two unequal gadget turns is searched.
+const GADGET_GRID_DEG: f64 = 0.5;
+
 /// Split a turn into gadget turns whose sweeps all lie in [lo, hi]; `None` when none is found.
 pub fn turn_gadget_pieces(delta: f64, lo: f64, hi: f64) -> Option<Vec<f64>> {
-    for q in 1..=8 {
+    for q in 1..=MAX_EQUAL_GADGETS {
         let piece = delta / q as f64;
         if gadget_ok(piece, lo, hi) {
             return Some(vec![piece; q]);
         }
     }
     // Two unequal pieces, possibly of opposite signs.
-    for k in 1..=720 {
-        let x = -180.0 + 0.5 * k as f64;
+    let steps = (360.0 / GADGET_GRID_DEG) as usize;
+    for k in 1..=steps {
+        let x = -180.0 + GADGET_GRID_DEG * k as f64;
         if gadget_ok(x, lo, hi) && gadget_ok(delta - x, lo, hi) {
             return Some(vec![x, delta - x]);
         }
