@@ -6,7 +6,9 @@ use std::fmt;
 use std::str::FromStr;
 
 /// How planning (and writing the plan) ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, Default,
+)]
 pub enum Status {
     /// Verified, every robot within 1e-6 mm of its target.
     #[default]

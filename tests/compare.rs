@@ -48,12 +48,16 @@ fn a_failed_verification_counts_as_unsolved() {
     )
     .unwrap();
     let leader = rows.iter().find(|r| r.planner == "leader").unwrap();
-    assert_eq!(leader.status, RunStatus::FailedVerification, "{leader:?}");
+    assert_eq!(
+        leader.status,
+        RunStatus::Plan(Status::FailedVerification),
+        "{leader:?}"
+    );
     assert!(!leader.solved);
     assert!(leader.steps.is_some() && leader.max_error_mm.is_some());
     assert_eq!(leader.gap, None, "unsolved runs have no gap");
     let relaxed = rows.iter().find(|r| r.planner == "relaxed").unwrap();
-    assert_eq!(relaxed.status, RunStatus::Solved);
+    assert_eq!(relaxed.status, RunStatus::Plan(Status::Solved));
     assert!(relaxed.solved);
     assert_eq!(relaxed.gap, Some(0.0));
     assert_eq!(relaxed.best_by.as_deref(), Some("relaxed"));
@@ -83,7 +87,7 @@ fn a_failed_verification_counts_as_unsolved() {
     report.status = Status::FailedVerification;
     let row = RunRow::of_report(&inst, "relaxed", 1, &report, 1.0);
     assert!(!row.solved);
-    assert_eq!(row.status, RunStatus::FailedVerification);
+    assert_eq!(row.status, RunStatus::Plan(Status::FailedVerification));
     assert_eq!(
         row.violations, "obstacle",
         "the broken limits are data, not a reason's words"
@@ -156,10 +160,10 @@ fn gaps_are_to_the_best_verified_run_of_the_same_kind() {
     };
     // Durations win over RMS errors; the unverified run's shorter duration does not count.
     let mut rows = vec![
-        row("leader", RunStatus::FailedVerification, 5.0),
-        row("relaxed", RunStatus::Solved, 12.0),
-        row("exact", RunStatus::Solved, 10.0),
-        row("maneuver", RunStatus::Approximate, 0.5),
+        row("leader", RunStatus::Plan(Status::FailedVerification), 5.0),
+        row("relaxed", RunStatus::Plan(Status::Solved), 12.0),
+        row("exact", RunStatus::Plan(Status::Solved), 10.0),
+        row("maneuver", RunStatus::Plan(Status::Approximate), 0.5),
     ];
     compare::fill_gaps(&mut rows);
     assert_eq!(rows[0].gap, None);
@@ -169,18 +173,18 @@ fn gaps_are_to_the_best_verified_run_of_the_same_kind() {
     assert_eq!(rows[3].gap, None);
     // Without an exact solution, RMS errors are compared; ties go to exact.
     let mut rows = vec![
-        row("relaxed", RunStatus::Approximate, 2.0),
-        row("exact", RunStatus::Approximate, 2.0),
-        row("leader", RunStatus::Approximate, 3.0),
+        row("relaxed", RunStatus::Plan(Status::Approximate), 2.0),
+        row("exact", RunStatus::Plan(Status::Approximate), 2.0),
+        row("leader", RunStatus::Plan(Status::Approximate), 3.0),
     ];
     compare::fill_gaps(&mut rows);
     assert_eq!(rows[0].best_by.as_deref(), Some("exact"));
     assert_eq!(rows[0].gap, Some(0.0));
     assert_eq!(rows[2].gap, Some(0.5));
     // Problems are separate.
-    let mut other = row("relaxed", RunStatus::Solved, 1.0);
+    let mut other = row("relaxed", RunStatus::Plan(Status::Solved), 1.0);
     other.problem = "q".into();
-    let mut rows = vec![row("relaxed", RunStatus::Solved, 4.0), other];
+    let mut rows = vec![row("relaxed", RunStatus::Plan(Status::Solved), 4.0), other];
     compare::fill_gaps(&mut rows);
     assert_eq!(rows[0].gap, Some(0.0));
     assert_eq!(rows[1].gap, Some(0.0));
@@ -262,9 +266,9 @@ fn the_aggregates_match_the_rows() {
         "the n = 10 instances (and crowded_start) are over the cap"
     );
     assert_eq!(rows.len(), 2 * (3 * 19 - big));
-    assert!(rows
-        .iter()
-        .all(|r| r.planner != "exact" || r.robots <= 4 || r.status == RunStatus::Invalid));
+    assert!(rows.iter().all(|r| r.planner != "exact"
+        || r.robots <= 4
+        || r.status == RunStatus::Plan(Status::Invalid)));
     assert!(rows
         .iter()
         .filter(|r| r.set != "library")
@@ -321,19 +325,31 @@ fn the_aggregates_match_the_rows() {
             &what,
         );
         let count = |s: RunStatus| mine.iter().filter(|r| r.status == s).count();
-        assert_eq!(a.exact, count(RunStatus::Solved), "{what}");
-        assert_eq!(a.approximate, count(RunStatus::Approximate), "{what}");
-        assert_eq!(a.exact + a.approximate, a.solved, "{what}");
-        assert_eq!(a.infeasible, count(RunStatus::Infeasible), "{what}");
+        assert_eq!(a.exact, count(RunStatus::Plan(Status::Solved)), "{what}");
         assert_eq!(
-            a.failed_verification,
-            count(RunStatus::FailedVerification),
+            a.approximate,
+            count(RunStatus::Plan(Status::Approximate)),
             "{what}"
         );
-        assert_eq!(a.failed, count(RunStatus::Failed), "{what}");
-        assert_eq!(a.too_large, count(RunStatus::TooLarge), "{what}");
+        assert_eq!(a.exact + a.approximate, a.solved, "{what}");
+        assert_eq!(
+            a.infeasible,
+            count(RunStatus::Plan(Status::Infeasible)),
+            "{what}"
+        );
+        assert_eq!(
+            a.failed_verification,
+            count(RunStatus::Plan(Status::FailedVerification)),
+            "{what}"
+        );
+        assert_eq!(a.failed, count(RunStatus::Plan(Status::Failed)), "{what}");
+        assert_eq!(
+            a.too_large,
+            count(RunStatus::Plan(Status::TooLarge)),
+            "{what}"
+        );
         assert_eq!(a.timeout, count(RunStatus::Timeout), "{what}");
-        assert_eq!(a.invalid, count(RunStatus::Invalid), "{what}");
+        assert_eq!(a.invalid, count(RunStatus::Plan(Status::Invalid)), "{what}");
         assert_eq!(
             a.runs,
             a.solved
@@ -376,13 +392,13 @@ fn the_aggregates_match_the_rows() {
     };
     assert_eq!(
         row("two_robots", "leader").status,
-        RunStatus::FailedVerification
+        RunStatus::Plan(Status::FailedVerification)
     );
     assert!(!row("two_robots", "leader").violations.is_empty());
     assert!(!row("two_robots", "leader").solved);
     assert_eq!(
         row("crowded_start", "relaxed").status,
-        RunStatus::Infeasible
+        RunStatus::Plan(Status::Infeasible)
     );
     assert!(row("triangle", "exact").solved);
     // Gaps are to the best verified run of the problem.

@@ -2,6 +2,7 @@
 //! (`compare.csv`), quantiles and box statistics.
 
 use super::{RunRow, RunStatus};
+use crate::status::Status;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 
@@ -34,9 +35,12 @@ pub fn fill_gaps(rows: &mut [RunRow]) {
             }
             best
         };
-        let (kind, best) = match pick(RunStatus::Solved) {
-            Some(b) => (RunStatus::Solved, Some(b)),
-            None => (RunStatus::Approximate, pick(RunStatus::Approximate)),
+        let (kind, best) = match pick(RunStatus::Plan(Status::Solved)) {
+            Some(b) => (RunStatus::Plan(Status::Solved), Some(b)),
+            None => (
+                RunStatus::Plan(Status::Approximate),
+                pick(RunStatus::Plan(Status::Approximate)),
+            ),
         };
         for &k in &idx {
             let r = &mut rows[k];
@@ -146,16 +150,16 @@ pub fn aggregate_one(scope: &str, planner: &str, rows: &[&RunRow]) -> Aggregate 
         } else {
             solved.len() as f64 / rows.len() as f64
         },
-        exact: count(RunStatus::Solved),
-        approximate: count(RunStatus::Approximate),
-        infeasible: count(RunStatus::Infeasible),
-        failed_verification: count(RunStatus::FailedVerification),
-        failed: count(RunStatus::Failed),
-        too_large: count(RunStatus::TooLarge),
-        not_applicable: count(RunStatus::NotApplicable),
+        exact: count(RunStatus::Plan(Status::Solved)),
+        approximate: count(RunStatus::Plan(Status::Approximate)),
+        infeasible: count(RunStatus::Plan(Status::Infeasible)),
+        failed_verification: count(RunStatus::Plan(Status::FailedVerification)),
+        failed: count(RunStatus::Plan(Status::Failed)),
+        too_large: count(RunStatus::Plan(Status::TooLarge)),
+        not_applicable: count(RunStatus::Plan(Status::NotApplicable)),
         timeout: count(RunStatus::Timeout),
         panic: count(RunStatus::Panic),
-        invalid: count(RunStatus::Invalid),
+        invalid: count(RunStatus::Plan(Status::Invalid)),
         median_time_ms: quantile(&times, 0.5),
         p95_time_ms: quantile(&times, 0.95),
         median_steps: quantile(&steps, 0.5),

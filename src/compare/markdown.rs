@@ -2,6 +2,7 @@
 //! large gaps and beaten optimality claims.
 
 use super::{Aggregate, RunRow, RunStatus};
+use crate::status::Status;
 use std::collections::{BTreeMap, HashSet};
 use std::fmt::Write as _;
 use std::time::Duration;
@@ -234,9 +235,9 @@ pub fn markdown(rows: &[RunRow], aggs: &[Aggregate], meta: &Meta) -> String {
     for r in rows.iter().filter(|r| {
         matches!(
             r.status,
-            RunStatus::FailedVerification
-                | RunStatus::Failed
-                | RunStatus::TooLarge
+            RunStatus::Plan(Status::FailedVerification)
+                | RunStatus::Plan(Status::Failed)
+                | RunStatus::Plan(Status::TooLarge)
                 | RunStatus::Panic
                 | RunStatus::Timeout
         )

@@ -8,79 +8,67 @@ use std::time::Duration;
 
 /// How a run ended: the planner's [`Status`] or what stopped the harness from getting one. In
 /// CSV files it is the word of [`RunStatus::as_str`].
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default, Serialize, Deserialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum RunStatus {
-    #[serde(rename = "solved")]
-    Solved,
-    #[serde(rename = "approximate")]
-    Approximate,
-    #[serde(rename = "infeasible")]
-    Infeasible,
-    #[serde(rename = "failed verification")]
-    FailedVerification,
-    #[serde(rename = "failed")]
-    Failed,
-    #[serde(rename = "too large")]
-    TooLarge,
-    #[serde(rename = "not applicable")]
-    NotApplicable,
+    /// The pipeline's status.
+    Plan(Status),
     /// The run passed the time limit (its planner was left to finish detached).
-    #[serde(rename = "timeout")]
     Timeout,
     /// The planner panicked.
-    #[serde(rename = "panic")]
     Panic,
-    /// The problem file was refused.
-    #[default]
-    #[serde(rename = "invalid")]
-    Invalid,
+}
+
+impl Default for RunStatus {
+    fn default() -> Self {
+        RunStatus::Plan(Status::Invalid)
+    }
 }
 
 impl RunStatus {
-    /// The word in `runs.csv`: a planner status's own word, or `timeout`, `panic`, `invalid`.
+    /// The word in `runs.csv`: a planner status's own word, or `timeout`, `panic`.
     pub fn as_str(self) -> &'static str {
         match self {
-            RunStatus::Solved => Status::Solved.as_str(),
-            RunStatus::Approximate => Status::Approximate.as_str(),
-            RunStatus::Infeasible => Status::Infeasible.as_str(),
-            RunStatus::FailedVerification => Status::FailedVerification.as_str(),
-            RunStatus::Failed => Status::Failed.as_str(),
-            RunStatus::TooLarge => Status::TooLarge.as_str(),
-            RunStatus::NotApplicable => Status::NotApplicable.as_str(),
+            RunStatus::Plan(s) => s.as_str(),
             RunStatus::Timeout => "timeout",
             RunStatus::Panic => "panic",
-            RunStatus::Invalid => Status::Invalid.as_str(),
         }
     }
 
     /// Verified (solved or approximate), provided the verification passed.
     pub fn is_verified(self) -> bool {
-        matches!(self, RunStatus::Solved | RunStatus::Approximate)
+        matches!(self, RunStatus::Plan(s) if s.verified())
     }
 }
 
 impl From<Status> for RunStatus {
     fn from(s: Status) -> Self {
-        match s {
-            Status::Solved => RunStatus::Solved,
-            Status::Approximate => RunStatus::Approximate,
-            Status::Infeasible => RunStatus::Infeasible,
-            Status::FailedVerification => RunStatus::FailedVerification,
-            Status::Failed => RunStatus::Failed,
-            Status::TooLarge => RunStatus::TooLarge,
-            Status::NotApplicable => RunStatus::NotApplicable,
-            Status::Invalid => RunStatus::Invalid,
-            // The harness writes no plan files, so no export can fail.
-            Status::ExportFailed => RunStatus::Failed,
-        }
+        RunStatus::Plan(s)
     }
 }
 
 impl fmt::Display for RunStatus {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.as_str())
+    }
+}
+
+impl Serialize for RunStatus {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+impl<'de> Deserialize<'de> for RunStatus {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let word = String::deserialize(d)?;
+        match word.as_str() {
+            "timeout" => Ok(RunStatus::Timeout),
+            "panic" => Ok(RunStatus::Panic),
+            other => other
+                .parse()
+                .map(RunStatus::Plan)
+                .map_err(serde::de::Error::custom),
+        }
     }
 }
 
@@ -260,6 +248,12 @@ impl RunRow {
 
     /// The row of a run on a refused problem.
     pub fn invalid(case: &Case, planner: &str, run: usize, why: &str) -> RunRow {
-        RunRow::blank(case, planner, run, RunStatus::Invalid, why.to_string())
+        RunRow::blank(
+            case,
+            planner,
+            run,
+            RunStatus::Plan(Status::Invalid),
+            why.to_string(),
+        )
     }
 }
