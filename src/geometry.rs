@@ -53,6 +53,11 @@ impl Polygon {
         Polygon { vertices }
     }
 
+    /// Bounding box: (lower-left, upper-right).
+    pub fn bounds(&self) -> (Point, Point) {
+        bounding_box(&self.vertices)
+    }
+
     /// Edges as (start, end) pairs, the last closing the loop.
     pub fn edges(&self) -> impl Iterator<Item = (Point, Point)> + '_ {
         let n = self.vertices.len();
@@ -137,4 +142,15 @@ pub fn rectangle(centre: Point, length: f64, width: f64, heading_deg: f64) -> Po
         centre - u - v,
         centre + u - v,
     ])
+}
+
+/// Bounding box of `points`: (lower-left, upper-right); infinite bounds for none.
+pub fn bounding_box(points: &[Point]) -> (Point, Point) {
+    points.iter().fold(
+        (
+            Point::repeat(f64::INFINITY),
+            Point::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    )
 }

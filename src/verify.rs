@@ -202,17 +202,6 @@ fn polygon_distance(a: &Polygon, b: &Polygon) -> f64 {
 /// samples per step (down to one, the step's end). Every sample is still checked.
 pub const TRAJECTORY_POINTS: usize = 4_000_000;
 
-/// Bounding box (lower-left, upper-right) of a polygon.
-fn bounds(p: &Polygon) -> (Point, Point) {
-    p.vertices.iter().fold(
-        (
-            Point::repeat(f64::INFINITY),
-            Point::repeat(f64::NEG_INFINITY),
-        ),
-        |(lo, hi), v| (lo.inf(v), hi.sup(v)),
-    )
-}
-
 /// Distance between two boxes (zero when they meet): a lower bound on their contents' distance.
 fn box_distance(a: (Point, Point), b: (Point, Point)) -> f64 {
     let dx = (b.0.x - a.1.x).max(a.0.x - b.1.x).max(0.0);
@@ -337,7 +326,7 @@ pub fn verify(
     let r = lim.min_distance_mm;
     let ws = req.workspace;
     let obstacle_boxes: Vec<(Point, Point)> =
-        req.obstacles.iter().map(|o| bounds(&o.polygon)).collect();
+        req.obstacles.iter().map(|o| o.polygon.bounds()).collect();
     let mut order = Vec::with_capacity(robots.len());
     let mut distance_noted = false;
     Simulator::new(robots).for_each_sample(start, schedule, SAMPLES_PER_STEP, |sample| {
@@ -385,7 +374,7 @@ pub fn verify(
                     );
                 }
             }
-            let body_box = bounds(&body);
+            let body_box = body.bounds();
             for (o, &o_box) in req.obstacles.iter().zip(&obstacle_boxes) {
                 // The boxes' distance bounds the polygons' from below: skip what cannot
                 // touch or come closer than the closest so far.

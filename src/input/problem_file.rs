@@ -806,7 +806,7 @@ fn obstacles(check: &mut Checker, raw: &[RawObstacle], workspace: &Workspace) ->
             check.fail(format!("{field}.vertices_mm"), "the polygon has no area");
             continue;
         }
-        let (lo, hi) = bounding_box(&polygon.vertices);
+        let (lo, hi) = polygon.bounds();
         if workspace.width.is_finite()
             && (lo.x.max(-workspace.width / 2.0) > hi.x.min(workspace.width / 2.0)
                 || lo.y.max(-workspace.height / 2.0) > hi.y.min(workspace.height / 2.0))
@@ -819,16 +819,6 @@ fn obstacles(check: &mut Checker, raw: &[RawObstacle], workspace: &Workspace) ->
         out.push(Obstacle { name, polygon });
     }
     out
-}
-
-fn bounding_box(points: &[Point]) -> (Point, Point) {
-    let lo = points
-        .iter()
-        .fold(Point::repeat(f64::INFINITY), |a, p| a.inf(p));
-    let hi = points
-        .iter()
-        .fold(Point::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
-    (lo, hi)
 }
 
 fn limits(check: &mut Checker, raw: &RawLimits) -> Option<Limits> {

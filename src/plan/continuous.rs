@@ -112,6 +112,14 @@ const MAX_CUT_ROUNDS: usize = 10;
 /// Turns (deg) tried for new cuts when the cuts at the pairs' current directions make the
 /// program infeasible.
 const CUT_TURNS_DEG: [f64; 8] = [60.0, -60.0, 90.0, -90.0, 120.0, -120.0, 30.0, -30.0];
+/// Whether `a` is a better solution than `b`: less error (beyond solver noise), else as little
+/// error in less time.
+pub fn better(a: &Continuous, b: &Continuous) -> bool {
+    let tol = EXACT_ERROR_SQ + 1e-6 * b.error_sq;
+    a.error_sq < b.error_sq - tol
+        || (a.error_sq <= b.error_sq + tol && a.time_steps < b.time_steps - 1e-9)
+}
+
 pub const EXACT_ERROR_SQ: f64 = 1e-9;
 
 struct Vars {
@@ -206,7 +214,7 @@ impl Model<'_> {
         }
         for (i, robot) in self.choice.robots.iter().enumerate() {
             let vk = inst.vertices[self.choice.vertex_of[i]];
-            let mar = Instance::reach(robot) + robot.primary_separation() * inst.zigzag();
+            let mar = inst.margin(robot);
             let (lo, hi) = self.box_margin(mar);
             for axis in 0..2 {
                 let p = v.p + 2 * i + axis;
@@ -286,25 +294,12 @@ impl Model<'_> {
             prog.bound_expr(lin(&[(v.c + 1, 1.0), (last + 1, -t)]), fc.y.min, fc.y.max);
         }
         let r_min = self.min_radius();
-        let rot = inst.rotation_deg;
-        if rot.is_fixed() {
-            let u = heading_vector(rot.min);
-            prog.eq(lin(&[(v.m, -u.y), (v.m + 1, u.x)]), 0.0);
-            prog.bound_expr(lin(&[(v.m, u.x), (v.m + 1, u.y)]), r_min, inst.radius.max);
-        } else {
-            prog.norm_le(
-                (Vec::new(), inst.radius.max),
-                vec![(lin(&[(v.m, 1.0)]), 0.0), (lin(&[(v.m + 1, 1.0)]), 0.0)],
-            );
-            if rot.max - rot.min < 180.0 {
-                let (u1, u2) = (heading_vector(rot.min), heading_vector(rot.max));
-                // cross(u1, m) >= 0 and cross(m, u2) >= 0.
-                prog.ge(lin(&[(v.m, -u1.y), (v.m + 1, u1.x)]), 0.0);
-                prog.ge(lin(&[(v.m, u2.y), (v.m + 1, -u2.x)]), 0.0);
-            }
-            if let Some(dir) = lin_state.scale_dir {
-                prog.ge(lin(&[(v.m, dir.x), (v.m + 1, dir.y)]), r_min);
-            }
+        pose_bounds(inst, &mut prog, v.m);
+        if let Some(dir) = lin_state
+            .scale_dir
+            .filter(|_| !inst.rotation_deg.is_fixed())
+        {
+            prog.ge(lin(&[(v.m, dir.x), (v.m + 1, dir.y)]), r_min);
         }
         // Linearised pairwise distances.
         for cut in &lin_state.cuts {
@@ -532,6 +527,34 @@ pub(crate) fn start_in_region(
 
 /// Smallest scale of the pattern: the problem's, and enough for the minimum distance between
 /// vertices.
+/// The convex part of the pose bounds on the pose vector `m` (variables `m`, `m + 1`): a fixed
+/// rotation pins its direction and bounds its length to [least radius, largest radius]; a free
+/// one keeps it in the disc of the largest radius and, when the rotation range is under 180
+/// degrees, in its wedge. The least radius of a free rotation (non-convex) is left out.
+pub fn pose_bounds(inst: &Instance, prog: &mut Program, m: usize) {
+    let rot = inst.rotation_deg;
+    if rot.is_fixed() {
+        let u = heading_vector(rot.min);
+        prog.eq(vec![(m, -u.y), (m + 1, u.x)], 0.0);
+        prog.bound_expr(
+            vec![(m, u.x), (m + 1, u.y)],
+            min_radius(inst),
+            inst.radius.max,
+        );
+    } else {
+        prog.norm_le(
+            (Vec::new(), inst.radius.max),
+            vec![(vec![(m, 1.0)], 0.0), (vec![(m + 1, 1.0)], 0.0)],
+        );
+        if rot.max - rot.min < 180.0 {
+            let (u1, u2) = (heading_vector(rot.min), heading_vector(rot.max));
+            // cross(u1, m) >= 0 and cross(m, u2) >= 0.
+            prog.ge(vec![(m, -u1.y), (m + 1, u1.x)], 0.0);
+            prog.ge(vec![(m, u2.y), (m + 1, -u2.x)], 0.0);
+        }
+    }
+}
+
 pub fn min_radius(inst: &Instance) -> f64 {
     let spacing = inst.min_vertex_spacing();
     let by_distance = if spacing.is_finite() && spacing > 0.0 {
@@ -665,7 +688,7 @@ fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous) {
         };
         for i in 0..n {
             let vk = inst.vertices[choice.vertex_of[i]];
-            out.targets[i] += dc + Point::new(dm.x * vk.x - dm.y * vk.y, dm.y * vk.x + dm.x * vk.y);
+            out.targets[i] += dc + super::instance::similar(dm, vk);
         }
     }
 }

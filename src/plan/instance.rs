@@ -47,6 +47,11 @@ fn clip(range: Interval, half: f64) -> Interval {
     }
 }
 
+/// `v` scaled and rotated by the pose vector `m` (as complex numbers: `m v`).
+pub fn similar(m: Point, v: Point) -> Point {
+    Point::new(m.x * v.x - m.y * v.y, m.y * v.x + m.x * v.y)
+}
+
 impl Instance {
     /// Whether the budget is spent.
     pub fn out_of_time(&self) -> bool {
@@ -141,7 +146,7 @@ impl Instance {
     /// Final target of vertex `k` for pose (`c`, `m`).
     pub fn target(&self, k: usize, c: Point, m: Point) -> Point {
         let v = self.vertices[k];
-        c + Point::new(m.x * v.x - m.y * v.y, m.y * v.x + m.x * v.y)
+        c + similar(m, v)
     }
 
     /// The pose vector `m` of a scale and rotation.
@@ -175,5 +180,11 @@ impl Instance {
     /// Half the footprint's diagonal: how far a robot reaches from its centre at any heading.
     pub fn reach(robot: &Robot) -> f64 {
         0.5 * robot.footprint.length.hypot(robot.footprint.width)
+    }
+
+    /// Room a robot's centre keeps from the walls: its reach, plus how far a pivot walk's
+    /// zigzag strays from its chord.
+    pub fn margin(&self, robot: &Robot) -> f64 {
+        Self::reach(robot) + robot.primary_separation() * self.zigzag()
     }
 }

@@ -75,11 +75,7 @@ fn distinct(boxes: &[Box2]) -> usize {
     1 + boxes.windows(2).filter(|w| w[0] != w[1]).count()
 }
 
-fn better(a: &Continuous, b: &Continuous) -> bool {
-    let tol = continuous::EXACT_ERROR_SQ + 1e-6 * b.error_sq;
-    a.error_sq < b.error_sq - tol
-        || (a.error_sq <= b.error_sq + tol && a.time_steps < b.time_steps - 1e-9)
-}
+use continuous::better;
 
 impl Planner for Maneuver {
     fn name(&self) -> &'static str {
@@ -105,11 +101,7 @@ impl Planner for Maneuver {
                 stop: Default::default(),
             });
         }
-        let margins: Vec<f64> = base
-            .robots
-            .iter()
-            .map(|r| Instance::reach(r) + r.primary_separation() * inst.zigzag())
-            .collect();
+        let margins: Vec<f64> = base.robots.iter().map(|r| inst.margin(r)).collect();
         let widest = margins.iter().cloned().fold(0.0, f64::max);
         let all = regions::free_boxes(&inst.workspace, &inst.obstacles);
         let (usable, narrow): (Vec<Box2>, Vec<Box2>) =

@@ -163,10 +163,7 @@ pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, PlanError> 
     let cont = &cand.continuous;
     let seps: Vec<f64> = robots.iter().map(|r| r.primary_separation()).collect();
     let tumbles: Vec<f64> = robots.iter().map(|r| r.tumble_length).collect();
-    let margins: Vec<f64> = robots
-        .iter()
-        .map(|r| Instance::reach(r) + r.primary_separation() * inst.zigzag())
-        .collect();
+    let margins: Vec<f64> = robots.iter().map(|r| inst.margin(r)).collect();
     let mut builder = synthesis::Builder::new(inst, &seps, &tumbles, &cont.starts, margins);
     // Legs far shorter than a step are solver noise or not worth their turns (a split tumble of
     // almost nothing is a round trip of two whole tumbles): fold each into the longest leg of

@@ -48,14 +48,7 @@ impl Box2 {
 }
 
 fn bounds(p: &Polygon) -> Box2 {
-    let min = p
-        .vertices
-        .iter()
-        .fold(Point::repeat(f64::INFINITY), |a, v| a.inf(v));
-    let max = p
-        .vertices
-        .iter()
-        .fold(Point::repeat(f64::NEG_INFINITY), |a, v| a.sup(v));
+    let (min, max) = p.bounds();
     Box2 { min, max }
 }
 

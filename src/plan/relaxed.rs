@@ -327,8 +327,7 @@ fn relax(
                     match (m12, fixed_m) {
                         (Some((_, u1, u2)), _) => {
                             for (h, w) in [(0usize, u1), (1, u2)] {
-                                let q =
-                                    Point::new(w.x * vk.x - w.y * vk.y, w.y * vk.x + w.x * vk.y);
+                                let q = super::instance::similar(w, vk);
                                 row.push((
                                     lam[i] + per * k + h,
                                     -(if axis == 0 { q.x } else { q.y }),
@@ -336,8 +335,7 @@ fn relax(
                             }
                         }
                         (None, Some(mf)) => {
-                            let q =
-                                Point::new(mf.x * vk.x - mf.y * vk.y, mf.y * vk.x + mf.x * vk.y);
+                            let q = super::instance::similar(mf, vk);
                             row.push((lam[i] + k, -(if axis == 0 { q.x } else { q.y })));
                         }
                         (None, None) => return None,
@@ -421,26 +419,7 @@ fn pose_constraints(inst: &Instance, prog: &mut Program, m: usize, fixed: Option
         prog.eq(vec![(m + 1, 1.0)], mf.y);
         return;
     }
-    let rot = inst.rotation_deg;
-    if rot.is_fixed() {
-        let u = heading_vector(rot.min);
-        prog.eq(vec![(m, -u.y), (m + 1, u.x)], 0.0);
-        prog.bound_expr(
-            vec![(m, u.x), (m + 1, u.y)],
-            min_radius(inst),
-            inst.radius.max,
-        );
-    } else {
-        prog.norm_le(
-            (Vec::new(), inst.radius.max),
-            vec![(vec![(m, 1.0)], 0.0), (vec![(m + 1, 1.0)], 0.0)],
-        );
-        if rot.max - rot.min < 180.0 {
-            let (u1, u2) = (heading_vector(rot.min), heading_vector(rot.max));
-            prog.ge(vec![(m, -u1.y), (m + 1, u1.x)], 0.0);
-            prog.ge(vec![(m, u2.y), (m + 1, -u2.x)], 0.0);
-        }
-    }
+    continuous::pose_bounds(inst, prog, m);
 }
 
 /// Round a relaxed solution to a discrete choice.
@@ -483,11 +462,7 @@ fn failure(inst: &Instance, choice: &Choice) -> String {
     }
 }
 
-fn better(a: &Continuous, b: &Continuous) -> bool {
-    let tol = EXACT_ERROR_SQ + 1e-6 * b.error_sq;
-    a.error_sq < b.error_sq - tol
-        || (a.error_sq <= b.error_sq + tol && a.time_steps < b.time_steps - 1e-9)
-}
+use continuous::better;
 
 /// The sectors a relaxation is solved over.
 struct Sectors {
