@@ -269,9 +269,22 @@ mod tests {
             prog.cost(x + i, -2.0 * i as f64 / n as f64);
         }
         prog.eq((0..n).map(|i| (x + i, 1.0)).collect(), 0.0);
-        let sol = prog.solve();
-        assert_eq!(sol.status, SolveStatus::Solved);
         let mean = (n - 1) as f64 / 2.0 / n as f64;
-        assert!((sol.x[x + 10] - (10.0 / n as f64 - mean)).abs() < 1e-6);
+        // Clarabel refuses "faer" unless its faer-sparse feature is built in, so a solved
+        // program here was factored by faer.
+        for method in ["faer", "qdldl", "auto"] {
+            let settings = SolverSettings {
+                direct_solve_method: method,
+                ..Default::default()
+            };
+            let sol = prog.solve_with(&settings);
+            assert_eq!(sol.status, SolveStatus::Solved, "{method}: {}", sol.detail);
+            assert!((sol.x[x + 10] - (10.0 / n as f64 - mean)).abs() < 1e-6);
+        }
+        let unknown = SolverSettings {
+            direct_solve_method: "no such method",
+            ..Default::default()
+        };
+        assert_eq!(prog.solve_with(&unknown).status, SolveStatus::Failed);
     }
 }

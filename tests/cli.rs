@@ -106,7 +106,20 @@ fn controllability_prints_the_rank() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in ["check", "simulate", "controllability"] {
+    let subcommands = [
+        "check",
+        "simulate",
+        "solve",
+        "compare",
+        "generate",
+        "controllability",
+    ];
+    let top = magswarm(&["--help"], &root());
+    for sub in subcommands {
+        assert!(
+            text(&top.stdout).contains(sub),
+            "magswarm --help lists {sub}"
+        );
         let out = magswarm(&[sub, "--help"], &root());
         assert!(out.status.success(), "{sub} --help");
         assert!(text(&out.stdout).contains("Usage"));

@@ -576,10 +576,14 @@ fn a_report_that_does_not_fit_is_refused() {
 /// Set MAGSWARM_FIGURE_EXAMPLE to a file name to keep an example figure.
 #[test]
 fn example_figure() {
-    let Some(out) = std::env::var_os("MAGSWARM_FIGURE_EXAMPLE") else {
-        return;
-    };
+    // The figure of the two-robot example: well formed, one path per robot; written to
+    // $MAGSWARM_FIGURE_EXAMPLE when that is set, to look at.
     let problem = problem("two_robots.toml", TWO_ROBOTS);
     let report = solve(&problem);
-    std::fs::write(out, plan_svg(&problem, &report).unwrap()).unwrap();
+    let svg = plan_svg(&problem, &report).unwrap();
+    assert_well_formed(&svg);
+    assert!(elements(&svg, "polyline").len() >= 2, "a path per robot");
+    if let Some(out) = std::env::var_os("MAGSWARM_FIGURE_EXAMPLE") {
+        std::fs::write(out, &svg).unwrap();
+    }
 }

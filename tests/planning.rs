@@ -87,7 +87,44 @@ fn check_solved(r: &Report, file: &str) {
             }
         }
     }
-    // Pattern targets form the pattern: equal edge lengths for the regular ones.
+    // Pattern targets form the pattern: a regular polygon within the radius bounds, about the
+    // final place when the file gives one.
+    if let magswarm::problem::Targets::Pattern(pat) = &problem.targets {
+        let n = plan.targets.len() as f64;
+        let centre = plan
+            .targets
+            .iter()
+            .fold(magswarm::Point::zeros(), |a, t| a + t)
+            / n;
+        let radius = (plan.targets[0] - centre).norm();
+        for t in &plan.targets {
+            assert!(
+                ((t - centre).norm() - radius).abs() < 1e-6,
+                "{file}: not on one circle"
+            );
+        }
+        assert!(radius >= pat.radius.min - 1e-6 && radius <= pat.radius.max + 1e-6);
+        let edge = 2.0 * radius * (std::f64::consts::PI / n).sin();
+        for (i, t) in plan.targets.iter().enumerate() {
+            let nearest = plan
+                .targets
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, u)| (t - u).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                (nearest - edge).abs() < 1e-6,
+                "{file}: edges of unequal length"
+            );
+        }
+        if let Some(place) = problem.final_place {
+            assert!(
+                (centre - place).norm() < 1e-6,
+                "{file}: not at its final place"
+            );
+        }
+    }
     assert!(r.verification.as_ref().unwrap().passed());
 }
 
@@ -183,13 +220,19 @@ fn exact_and_relaxed_agree_within_one_percent() {
 
 #[test]
 fn leader_baseline_reports_its_shortfalls_honestly() {
-    let r = solve("two_robots.toml", "leader");
-    // Whatever the baseline reaches, a failed check is never called solved.
-    if let Some(v) = &r.verification {
-        assert_eq!(
-            v.passed(),
-            matches!(r.status, Status::Solved | Status::Approximate)
-        );
+    // Whatever the baseline reaches, a failed check is never called solved; and on these
+    // library problems it does make plans, so there is a verification to look at.
+    for file in ["two_robots.toml", "triangle.toml", "square_given.toml"] {
+        let r = solve(file, "leader");
+        let v = r
+            .verification
+            .as_ref()
+            .unwrap_or_else(|| panic!("{file}: the leader made no plan: {:?}", r.reason));
+        assert_eq!(v.passed(), r.status.verified(), "{file}: {:?}", r.status);
+        if !v.passed() {
+            assert_eq!(r.status, Status::FailedVerification, "{file}");
+            assert!(r.reason.is_some(), "{file}: a failed check says why");
+        }
     }
 }
 
