@@ -1,6 +1,7 @@
 //! Reading problem and schedule files (TOML), with errors that name the file and the field.
 
 mod problem_file;
+mod problem_schema;
 mod problem_writer;
 pub mod ranges;
 mod schedule_file;

@@ -1,9 +1,9 @@
 //! Problems written back as problem-file text, through the reader's own raw structs.
 
-use super::problem_file::{
+use super::problem_file::UNBOUNDED_MM;
+use super::problem_schema::{
     RawCoilPair, RawCoils, RawFinalPlace, RawInventoryItem, RawLimits, RawObstacle, RawPattern,
     RawProblem, RawRange, RawRange2, RawStartRegion, RawSwarm, RawTargets, RawWorkspace,
-    UNBOUNDED_MM,
 };
 use super::{OneOrMany, RawRobot};
 use crate::geometry::Point;

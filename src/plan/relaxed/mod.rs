@@ -1,0 +1,284 @@
+//! `relaxed`: a convex relaxation of the discrete choices, rounded and repaired.
+//!
+//! Which kind fills an open slot enters the final positions as `s_i A`, bilinear in the choice
+//! and in A; which vertex a slot takes enters as `M(m) v_k`, bilinear in the assignment and in
+//! the pose m. Both are made convex the same way: the direction of A (and of m) is confined to
+//! a sector, where it is a nonnegative combination `a1 u1 + a2 u2` of the sector's edges, and
+//! the products of the choice weights with a1 and a2 become variables of their own
+//! (`mu_ij = lambda_ij a1`, the perspective of the Birkhoff polytope). Every discrete choice is
+//! feasible in the sector holding its A (and m), so the least objective over the sectors is a
+//! lower bound over all choices. The best sectors' weights are rounded (Hungarian method),
+//! the continuous part is re-solved for the rounded choice (the repair), and pairwise swaps
+//! improve it while they help.
+
+mod relaxation;
+mod search;
+
+use super::choices::{self, assignment_is_free, open_slots};
+use super::continuous::{self, Choice, Continuous, EXACT_ERROR_SQ};
+use super::instance::Instance;
+use super::{Candidate, PlanError, Planner, Stop};
+use crate::robot::Robot;
+use continuous::better;
+use relaxation::{relax_all, round, Fixings, Sectors};
+use search::{deeper_moves, dive, evaluate, failure, fixed_choice, reassign};
+
+/// Settings of the relaxed planner.
+#[derive(Debug, Clone)]
+pub struct Relaxed {
+    /// Sectors the full circle of directions is split into (each < 180 degrees). Default 8.
+    pub sectors: usize,
+    /// Sectors whose solutions are rounded and repaired. Default 2.
+    pub rounded: usize,
+    /// Swarms of at most this many robots round every sector instead. Default 6.
+    pub round_every_sector_up_to: usize,
+    /// Most continuous re-solves spent on pairwise swaps. Default 40.
+    pub swap_budget: usize,
+    /// A plan within this relative distance of the relaxation's bound closes the gap (no dive,
+    /// no swaps). Default 0.01.
+    pub gap_tolerance: f64,
+    /// Largest swarm the planner dives for (branches on the discrete choices); larger ones only
+    /// round. Default 12.
+    pub dive_max_robots: usize,
+    /// Relaxations a dive may solve, per robot (plus one). Default 4.
+    pub dive_solves_per_robot: usize,
+    /// Rounds of reassigning vertices to the robots' final places. Default 8.
+    pub reassign_rounds: usize,
+    /// Runners-up handed on to be made in whole steps. Default 3.
+    pub runners_up: usize,
+}
+
+impl Default for Relaxed {
+    fn default() -> Self {
+        Relaxed {
+            sectors: 8,
+            rounded: 2,
+            round_every_sector_up_to: 6,
+            swap_budget: 40,
+            gap_tolerance: 0.01,
+            dive_max_robots: 12,
+            dive_solves_per_robot: 4,
+            reassign_rounds: 8,
+            runners_up: 3,
+        }
+    }
+}
+
+/// Up to three runners-up from `pool`: distinct from `chosen`, of its error class, best time
+/// first.
+fn runners_up(
+    mut pool: Vec<(Choice, Continuous)>,
+    chosen: &Choice,
+    sol: &Continuous,
+    keep: usize,
+) -> Vec<(Choice, Continuous)> {
+    pool.retain(|(c, s)| c != chosen && s.error_sq <= sol.error_sq * (1.0 + 1e-6) + EXACT_ERROR_SQ);
+    pool.sort_by(|a, b| a.1.time_steps.total_cmp(&b.1.time_steps));
+    pool.dedup_by(|a, b| a.0 == b.0);
+    pool.truncate(keep);
+    pool
+}
+
+impl Planner for Relaxed {
+    fn name(&self) -> &'static str {
+        "relaxed"
+    }
+
+    fn not_applicable(&self, problem: &crate::problem::Problem) -> Option<String> {
+        super::ignores_obstacles(problem)
+    }
+
+    fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
+        let n = inst.n();
+        let open = open_slots(inst);
+        if open.len() > inst.kinds.iter().map(|k| k.count).sum::<usize>() {
+            return Err(PlanError::Infeasible(
+                "more robots need a pivot separation than the inventory holds".into(),
+            ));
+        }
+        let assign = assignment_is_free(inst);
+        if open.is_empty() && !assign {
+            // No discrete choice: the continuous solve is the whole plan.
+            let choice = choices::choice(inst, &[], (0..n).collect());
+            let sol = continuous::solve(inst, &choice)?;
+            let lb = sol.convex.then_some(if sol.error_sq > 0.0 {
+                sol.error_sq
+            } else {
+                sol.time_steps
+            });
+            return Ok(Candidate {
+                choice,
+                continuous: sol,
+                lower_bound: lb,
+                optimal: lb.is_some(),
+                notes: Vec::new(),
+                alternatives: Vec::new(),
+                stop: Stop::Complete,
+            });
+        }
+        let sec = Sectors::new(inst, self.sectors);
+        let equal_tumbles = {
+            let ts: Vec<f64> = inst
+                .kinds
+                .iter()
+                .map(|k| k.prototype.tumble_length)
+                .collect();
+            open.is_empty() || ts.iter().all(|&t| (t - ts[0]).abs() < 1e-12)
+        };
+        let relaxations = relax_all(inst, &Fixings::none(inst), &sec);
+        if relaxations.is_empty() {
+            return Err(PlanError::Infeasible(
+                "the relaxation is infeasible: no choice of separations, assignment and pose meets the start region, workspace and pose bounds".into(),
+            ));
+        }
+        // Lower bounds over all choices: the least error over the sectors, and, when some
+        // sector is exact, the least time among exact sectors.
+        let error_bound = relaxations
+            .iter()
+            .map(|r| r.error_sq)
+            .fold(f64::INFINITY, f64::min);
+        let time_bound = relaxations[0].time;
+        // Round the best sectors directly; dive for small swarms when that leaves a gap.
+        let mut best: Option<(Choice, Continuous)> = None;
+        // Every feasible rounding goes to the pool of runners-up as well.
+        let mut pool: Vec<(Choice, Continuous)> = Vec::new();
+        let mut consider = |choice: Choice, best: &mut Option<(Choice, Continuous)>| {
+            if let Some(sol) = evaluate(inst, &choice) {
+                if best.as_ref().is_none_or(|(_, b)| better(&sol, b)) {
+                    *best = Some((choice.clone(), sol.clone()));
+                }
+                pool.push((choice, sol));
+            }
+        };
+        // Small swarms can afford to round every sector's solution.
+        let rounded = if n <= self.round_every_sector_up_to {
+            relaxations.len()
+        } else {
+            self.rounded
+        };
+        for r in relaxations.iter().take(rounded) {
+            consider(round(inst, r), &mut best);
+        }
+        let closes_gap = |b: &Option<(Choice, Continuous)>| {
+            b.as_ref().is_some_and(|(_, s)| match time_bound {
+                Some(t) if s.error_sq == 0.0 => {
+                    s.time_steps <= t * (1.0 + self.gap_tolerance) + 1e-9
+                }
+                _ => s.error_sq <= error_bound * (1.0 + self.gap_tolerance) + 1e-9,
+            })
+        };
+        // Each improvement below runs only while the budget lasts.
+        let mut stop = Stop::Complete;
+        let mut time_left = || {
+            if inst.out_of_time() {
+                stop = Stop::Budget;
+            }
+            stop == Stop::Complete
+        };
+        if !closes_gap(&best) && n <= self.dive_max_robots && time_left() {
+            if let Some(fix) = dive(inst, &sec, self.dive_solves_per_robot * (n + 1)) {
+                consider(fixed_choice(inst, &fix), &mut best);
+            }
+        }
+        if best.is_none() {
+            // Every rounding broke a non-convex constraint (robot distances): round the rest.
+            for r in relaxations.iter().skip(rounded) {
+                let choice = round(inst, r);
+                if let Some(sol) = evaluate(inst, &choice) {
+                    best = Some((choice, sol));
+                    break;
+                }
+            }
+        }
+        let Some((mut choice, mut sol)) = best else {
+            let why = failure(inst, &round(inst, &relaxations[0]));
+            // A heuristic's failure proves nothing: reported as failed, not infeasible.
+            return Err(PlanError::Failed(format!(
+                "every rounded choice fails: {why}"
+            )));
+        };
+        // Pairwise swaps, first improvement, within the budget, unless the bound is met.
+        let mut budget = if closes_gap(&Some((choice.clone(), sol.clone()))) {
+            0
+        } else {
+            self.swap_budget
+        };
+        let mut improved = true;
+        while improved && budget > 0 && time_left() {
+            improved = false;
+            'pairs: for i in 0..n {
+                for j in i + 1..n {
+                    let kinds_differ = inst.slots[i].robot.is_none()
+                        && inst.slots[j].robot.is_none()
+                        && choice.robots[i].pivot_separations != choice.robots[j].pivot_separations;
+                    let mut candidates = Vec::new();
+                    if kinds_differ {
+                        let mut c = choice.clone();
+                        let (ri, rj) = (c.robots[i].clone(), c.robots[j].clone());
+                        c.robots[i] = Robot {
+                            name: ri.name.clone(),
+                            ..rj
+                        };
+                        c.robots[j] = Robot {
+                            name: rj.name.clone(),
+                            ..ri
+                        };
+                        candidates.push(c);
+                    }
+                    if assign {
+                        let mut c = choice.clone();
+                        c.vertex_of.swap(i, j);
+                        candidates.push(c);
+                    }
+                    for c in candidates {
+                        if budget == 0 {
+                            break 'pairs;
+                        }
+                        budget -= 1;
+                        if let Some(s) = evaluate(inst, &c) {
+                            if better(&s, &sol) {
+                                choice = c;
+                                sol = s;
+                                improved = true;
+                                continue 'pairs;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        if assign && time_left() {
+            (choice, sol) = reassign(inst, choice, sol, self.reassign_rounds);
+            if n <= self.dive_max_robots && time_left() {
+                (choice, sol) = deeper_moves(inst, choice, sol, self.swap_budget);
+            }
+        }
+        let exact = sol.error_sq == 0.0;
+        let lower_bound = match (equal_tumbles, exact) {
+            (false, _) => None,
+            (true, true) => time_bound,
+            (true, false) => Some(error_bound),
+        };
+        let mut notes = Vec::new();
+        if stop == Stop::Budget {
+            notes.push("the budget ran out before the search ended".into());
+        }
+        if !equal_tumbles {
+            notes.push("inventory kinds differ in tumble length: the relaxation uses their mean, so it proves no bound".into());
+        }
+        let optimal = lower_bound.is_some_and(|lb| {
+            let obj = if exact { sol.time_steps } else { sol.error_sq };
+            obj <= lb * (1.0 + 1e-6) + 1e-9
+        });
+        let alternatives = runners_up(pool, &choice, &sol, self.runners_up);
+        Ok(Candidate {
+            choice,
+            continuous: sol,
+            lower_bound,
+            optimal,
+            alternatives,
+            notes,
+            stop,
+        })
+    }
+}

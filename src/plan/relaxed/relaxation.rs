@@ -1,0 +1,467 @@
+//! The sector relaxation: one convex program per sector of A (and of the pose m), its
+//! solutions best first, and their rounding to a discrete choice.
+
+use crate::geometry::Point;
+use crate::plan::choices::{self, assignment_is_free, kind_columns, open_slots};
+use crate::plan::continuous::{self, min_radius, start_in_region, Choice, EXACT_ERROR_SQ};
+use crate::plan::instance::Instance;
+use crate::sim::heading_vector;
+use crate::solver::{Linear, Program, SolveStatus};
+
+/// Discrete choices fixed while diving: a kind per open slot, a vertex per slot.
+#[derive(Debug, Clone)]
+pub(super) struct Fixings {
+    pub(super) kinds: Vec<Option<usize>>,
+    pub(super) vertices: Vec<Option<usize>>,
+}
+
+impl Fixings {
+    pub(super) fn none(inst: &Instance) -> Self {
+        Fixings {
+            kinds: vec![None; open_slots(inst).len()],
+            vertices: vec![None; inst.n()],
+        }
+    }
+
+    pub(super) fn complete(&self, assign: bool) -> bool {
+        self.kinds.iter().all(Option::is_some)
+            && (!assign || self.vertices.iter().all(Option::is_some))
+    }
+}
+
+/// One sector's relaxed solution.
+pub(super) struct Relaxation {
+    /// Least squared error in the sector (zero when the starts are designed).
+    pub(super) error_sq: f64,
+    /// Least time (steps) in the sector, when it reaches the targets exactly.
+    pub(super) time: Option<f64>,
+    /// Weight of kind j in open slot o.
+    pub(super) kind_weights: Vec<Vec<f64>>,
+    /// Weight of vertex k for slot i.
+    pub(super) vertex_weights: Vec<Vec<f64>>,
+}
+
+#[derive(Clone, Copy)]
+pub(super) enum Goal {
+    Error,
+    Time,
+}
+
+pub(super) struct Sector {
+    pub(super) u1: Point,
+    pub(super) u2: Point,
+}
+
+pub(super) fn sectors(from_deg: f64, to_deg: f64, count: usize) -> Vec<Sector> {
+    let width = (to_deg - from_deg) / count as f64;
+    (0..count)
+        .map(|k| Sector {
+            u1: heading_vector(from_deg + width * k as f64),
+            u2: heading_vector(from_deg + width * (k + 1) as f64),
+        })
+        .collect()
+}
+
+/// The relaxation program for one sector of A (when kinds are open) and one of m (when the
+/// assignment is free under a free pose).
+pub(super) fn relax(
+    inst: &Instance,
+    fix: &Fixings,
+    goal: Goal,
+    sa: Option<&Sector>,
+    sm: Option<(&Sector, f64)>,
+) -> Option<Relaxation> {
+    let n = inst.n();
+    let open = open_slots(inst);
+    let kinds = &inst.kinds;
+    let assign = assignment_is_free(inst);
+    let mut prog = Program::new();
+    let a = prog.add_vars(2);
+    let b = prog.add_vars(2);
+    let b0 = prog.add_vars(2);
+    let ta = prog.add_vars(1);
+    let tb = prog.add_vars(1);
+    let tb0 = prog.add_vars(1);
+    let c = prog.add_vars(2);
+    let m = prog.add_vars(2);
+    let p = prog.add_vars(2 * n);
+    let e = prog.add_vars(2 * n);
+    prog.norm_le(
+        (vec![(ta, 1.0)], 0.0),
+        vec![(vec![(a, 1.0)], 0.0), (vec![(a + 1, 1.0)], 0.0)],
+    );
+    prog.norm_le(
+        (vec![(tb, 1.0)], 0.0),
+        vec![(vec![(b, 1.0)], 0.0), (vec![(b + 1, 1.0)], 0.0)],
+    );
+    prog.norm_le(
+        (vec![(tb0, 1.0)], 0.0),
+        vec![(vec![(b0, 1.0)], 0.0), (vec![(b0 + 1, 1.0)], 0.0)],
+    );
+    match goal {
+        Goal::Error => (0..2 * n).for_each(|k| prog.square_cost(e + k, 1.0)),
+        Goal::Time => {
+            prog.cost(ta, inst.pivot_cost());
+            prog.cost(tb, 1.0);
+            prog.cost(tb0, 1.0);
+            (0..2 * n).for_each(|k| prog.eq(vec![(e + k, 1.0)], 0.0));
+        }
+    }
+    // A in its sector, with the kind weights' perspective.
+    let mut mu = Vec::new();
+    if let Some(s) = sa {
+        let a12 = prog.add_vars(2);
+        prog.ge(vec![(a12, 1.0)], 0.0);
+        prog.ge(vec![(a12 + 1, 1.0)], 0.0);
+        prog.eq(vec![(a, 1.0), (a12, -s.u1.x), (a12 + 1, -s.u2.x)], 0.0);
+        prog.eq(vec![(a + 1, 1.0), (a12, -s.u1.y), (a12 + 1, -s.u2.y)], 0.0);
+        for _ in &open {
+            let first = prog.add_vars(2 * kinds.len());
+            for v in first..first + 2 * kinds.len() {
+                prog.ge(vec![(v, 1.0)], 0.0);
+            }
+            for half in 0..2 {
+                let mut row: Linear = (0..kinds.len())
+                    .map(|j| (first + 2 * j + half, 1.0))
+                    .collect();
+                row.push((a12 + half, -1.0));
+                prog.eq(row, 0.0);
+            }
+            if let Some(j) = fix.kinds[mu.len()] {
+                for half in 0..2 {
+                    prog.eq(vec![(first + 2 * j + half, 1.0), (a12 + half, -1.0)], 0.0);
+                }
+            }
+            mu.push(first);
+        }
+        for (j, kind) in kinds.iter().enumerate() {
+            for half in 0..2 {
+                let mut row: Linear = mu.iter().map(|&f| (f + 2 * j + half, 1.0)).collect();
+                row.push((a12 + half, -(kind.count as f64)));
+                prog.le(row, 0.0);
+            }
+        }
+    }
+    // Vertex weights: plain doubly stochastic under a fixed pose; perspective under a free one.
+    let mut lam = Vec::new();
+    let fixed_m = inst
+        .pose_fixed()
+        .then(|| Instance::pose(inst.radius.min, inst.rotation_deg.min));
+    let mut m12 = None;
+    if assign {
+        if let Some((s, half_width)) = sm {
+            let v = prog.add_vars(2);
+            prog.ge(vec![(v, 1.0)], 0.0);
+            prog.ge(vec![(v + 1, 1.0)], 0.0);
+            prog.eq(vec![(m, 1.0), (v, -s.u1.x), (v + 1, -s.u2.x)], 0.0);
+            prog.eq(vec![(m + 1, 1.0), (v, -s.u1.y), (v + 1, -s.u2.y)], 0.0);
+            m12 = Some((v, s.u1, s.u2));
+            let mid = (s.u1 + s.u2).normalize();
+            prog.ge(
+                vec![(m, mid.x), (m + 1, mid.y)],
+                min_radius(inst) * half_width.to_radians().cos(),
+            );
+            prog.norm_le(
+                (Vec::new(), inst.radius.max),
+                vec![(vec![(m, 1.0)], 0.0), (vec![(m + 1, 1.0)], 0.0)],
+            );
+        }
+        let per = if m12.is_some() { 2 } else { 1 };
+        for _ in 0..n {
+            let first = prog.add_vars(per * n);
+            for v in first..first + per * n {
+                prog.ge(vec![(v, 1.0)], 0.0);
+            }
+            if let Some(k) = fix.vertices[lam.len()] {
+                match m12 {
+                    Some((v, _, _)) => {
+                        for h in 0..2 {
+                            prog.eq(vec![(first + per * k + h, 1.0), (v + h, -1.0)], 0.0);
+                        }
+                    }
+                    None => prog.eq(vec![(first + k, 1.0)], 1.0),
+                }
+            }
+            lam.push(first);
+        }
+        for h in 0..per {
+            let total = |prog: &mut Program, mut row: Linear| match m12 {
+                Some((v, _, _)) => {
+                    row.push((v + h, -1.0));
+                    prog.eq(row, 0.0);
+                }
+                None => prog.eq(row, 1.0),
+            };
+            for &row in &lam {
+                total(
+                    &mut prog,
+                    (0..n).map(|k| (row + per * k + h, 1.0)).collect(),
+                );
+            }
+            for k in 0..n {
+                total(
+                    &mut prog,
+                    (0..n).map(|i| (lam[i] + per * k + h, 1.0)).collect(),
+                );
+            }
+        }
+    }
+    if m12.is_none() {
+        pose_constraints(inst, &mut prog, m, fixed_m);
+    }
+    prog.bound(c, inst.centre.x.min, inst.centre.x.max);
+    prog.bound(c + 1, inst.centre.y.min, inst.centre.y.max);
+    let t_open = if open.is_empty() {
+        0.0
+    } else {
+        kinds.iter().map(|k| k.prototype.tumble_length).sum::<f64>() / kinds.len() as f64
+    };
+    if let Some(fc) = inst.formation_centre {
+        let t = (0..n)
+            .map(|i| {
+                inst.slots[i]
+                    .robot
+                    .as_ref()
+                    .map_or(t_open, |r| r.tumble_length)
+            })
+            .sum::<f64>()
+            / n as f64;
+        prog.bound_expr(vec![(c, 1.0), (b, -t)], fc.x.min, fc.x.max);
+        prog.bound_expr(vec![(c + 1, 1.0), (b + 1, -t)], fc.y.min, fc.y.max);
+    }
+    let reach_open = kinds
+        .iter()
+        .map(|k| Instance::reach(&k.prototype))
+        .fold(f64::INFINITY, f64::min);
+    for (i, slot) in inst.slots.iter().enumerate() {
+        let (reach, t) = match &slot.robot {
+            Some(r) => (Instance::reach(r), r.tumble_length),
+            None => (reach_open, t_open),
+        };
+        for axis in 0..2 {
+            // Pivot term of slot i on this axis.
+            let mut pivot: Linear = match (&slot.robot, open.iter().position(|&o| o == i)) {
+                (Some(r), _) => vec![(a + axis, r.primary_separation())],
+                (None, Some(o)) => {
+                    let s = sa.expect("open slots have an A sector");
+                    let mut row = Vec::new();
+                    for (j, kind) in kinds.iter().enumerate() {
+                        let sj = kind.prototype.primary_separation();
+                        let (c1, c2) = if axis == 0 {
+                            (s.u1.x, s.u2.x)
+                        } else {
+                            (s.u1.y, s.u2.y)
+                        };
+                        row.push((mu[o] + 2 * j, sj * c1));
+                        row.push((mu[o] + 2 * j + 1, sj * c2));
+                    }
+                    row
+                }
+                (None, None) => unreachable!("a slot without a robot is open"),
+            };
+            let mut row = vec![
+                (p + 2 * i + axis, 1.0),
+                (b + axis, t),
+                (b0 + axis, t),
+                (c + axis, -1.0),
+                (e + 2 * i + axis, -1.0),
+            ];
+            row.append(&mut pivot.clone());
+            // Target term.
+            if assign {
+                let per = if m12.is_some() { 2 } else { 1 };
+                for k in 0..n {
+                    let vk = inst.vertices[k];
+                    match (m12, fixed_m) {
+                        (Some((_, u1, u2)), _) => {
+                            for (h, w) in [(0usize, u1), (1, u2)] {
+                                let q = crate::plan::instance::similar(w, vk);
+                                row.push((
+                                    lam[i] + per * k + h,
+                                    -(if axis == 0 { q.x } else { q.y }),
+                                ));
+                            }
+                        }
+                        (None, Some(mf)) => {
+                            let q = crate::plan::instance::similar(mf, vk);
+                            row.push((lam[i] + k, -(if axis == 0 { q.x } else { q.y })));
+                        }
+                        (None, None) => return None,
+                    }
+                }
+            } else {
+                let vk = inst.vertices[i];
+                if axis == 0 {
+                    row.extend([(m, -vk.x), (m + 1, vk.y)]);
+                } else {
+                    row.extend([(m, -vk.y), (m + 1, -vk.x)]);
+                }
+            }
+            prog.eq(row, 0.0);
+            // Starts, inside the workspace shrunk by the robot's reach.
+            let px = p + 2 * i + axis;
+            let half = if axis == 0 {
+                inst.workspace.width
+            } else {
+                inst.workspace.height
+            } / 2.0
+                - reach;
+            match (slot.start, inst.start_region) {
+                (Some(s0), _) => prog.eq(vec![(px, 1.0)], if axis == 0 { s0.x } else { s0.y }),
+                (None, Some(region)) if axis == 0 => {
+                    let h = Point::new(
+                        inst.workspace.width / 2.0 - reach,
+                        inst.workspace.height / 2.0 - reach,
+                    );
+                    start_in_region(&mut prog, region, p + 2 * i, p + 2 * i + 1, -h, h);
+                }
+                _ => {}
+            }
+            // Only the final station: the intermediate ones depend on how the motion is
+            // split into legs, which the relaxation leaves open.
+            let mut fin = pivot.clone();
+            fin.extend([(px, 1.0), (b0 + axis, t), (b + axis, t)]);
+            prog.bound_expr(fin, -half, half);
+            pivot.clear();
+        }
+    }
+    let sol = prog.solve_with(&inst.solver_settings());
+    if sol.status != SolveStatus::Solved {
+        return None;
+    }
+    let x = &sol.x;
+    let kind_weights = mu
+        .iter()
+        .map(|&f| {
+            (0..kinds.len())
+                .map(|j| x[f + 2 * j] + x[f + 2 * j + 1])
+                .collect()
+        })
+        .collect();
+    let per = if m12.is_some() { 2 } else { 1 };
+    let vertex_weights = lam
+        .iter()
+        .map(|&f| {
+            (0..n)
+                .map(|k| (0..per).map(|h| x[f + per * k + h]).sum())
+                .collect()
+        })
+        .collect();
+    let (error_sq, time) = match goal {
+        Goal::Error => ((0..2 * n).map(|k| x[e + k] * x[e + k]).sum(), None),
+        Goal::Time => (0.0, Some(inst.pivot_cost() * x[ta] + x[tb] + x[tb0])),
+    };
+    Some(Relaxation {
+        error_sq,
+        time,
+        kind_weights,
+        vertex_weights,
+    })
+}
+
+/// Pose constraints on m when it enters linearly; the lower scale bound under a free rotation
+/// (non-convex) is dropped, which keeps the program a relaxation.
+pub(super) fn pose_constraints(
+    inst: &Instance,
+    prog: &mut Program,
+    m: usize,
+    fixed: Option<Point>,
+) {
+    if let Some(mf) = fixed {
+        prog.eq(vec![(m, 1.0)], mf.x);
+        prog.eq(vec![(m + 1, 1.0)], mf.y);
+        return;
+    }
+    continuous::pose_bounds(inst, prog, m);
+}
+
+/// Round a relaxed solution to a discrete choice.
+pub(super) fn round(inst: &Instance, r: &Relaxation) -> Choice {
+    let n = inst.n();
+    let columns = kind_columns(inst);
+    let kinds: Vec<usize> = if r.kind_weights.is_empty() {
+        Vec::new()
+    } else {
+        let w: Vec<Vec<f64>> = r
+            .kind_weights
+            .iter()
+            .map(|row| columns.iter().map(|&k| row[k]).collect())
+            .collect();
+        choices::assign_max(&w)
+            .into_iter()
+            .map(|col| columns[col])
+            .collect()
+    };
+    let vertex_of = if r.vertex_weights.is_empty() {
+        (0..n).collect()
+    } else {
+        choices::assign_max(&r.vertex_weights)
+    };
+    choices::choice(inst, &kinds, vertex_of)
+}
+
+/// The sectors a relaxation is solved over.
+pub(super) struct Sectors {
+    pub(super) a: Vec<Option<Sector>>,
+    pub(super) m: Vec<Option<(Sector, f64)>>,
+}
+
+impl Sectors {
+    pub(super) fn new(inst: &Instance, count: usize) -> Self {
+        let a = if open_slots(inst).is_empty() {
+            vec![None]
+        } else {
+            sectors(0.0, 360.0, count).into_iter().map(Some).collect()
+        };
+        let rot = inst.rotation_deg;
+        let m = if assignment_is_free(inst) && !inst.pose_fixed() {
+            let width = (rot.max - rot.min).min(360.0);
+            let pieces = if rot.is_fixed() {
+                1
+            } else {
+                ((width / (360.0 / count as f64)).ceil() as usize).max(1)
+            };
+            sectors(rot.min, rot.min + width, pieces)
+                .into_iter()
+                .map(|s| Some((s, 0.5 * width / pieces as f64)))
+                .collect()
+        } else {
+            vec![None]
+        };
+        Sectors { a, m }
+    }
+}
+
+/// The relaxation in every sector under `fix`, best first: exact sectors by time, then by
+/// error.
+pub(super) fn relax_all(inst: &Instance, fix: &Fixings, sec: &Sectors) -> Vec<Relaxation> {
+    let starts_given = inst.slots.iter().any(|s| s.start.is_some());
+    let mut out = Vec::new();
+    for sa in &sec.a {
+        for sm in &sec.m {
+            let sm = sm.as_ref().map(|(s, h)| (s, *h));
+            let goal = if starts_given {
+                Goal::Error
+            } else {
+                Goal::Time
+            };
+            let Some(mut r) = relax(inst, fix, goal, sa.as_ref(), sm) else {
+                continue;
+            };
+            if starts_given && r.error_sq <= EXACT_ERROR_SQ {
+                if let Some(t) = relax(inst, fix, Goal::Time, sa.as_ref(), sm) {
+                    r = t;
+                }
+            }
+            out.push(r);
+        }
+    }
+    let key = |r: &Relaxation| (r.time.is_none(), r.time.unwrap_or(0.0), r.error_sq);
+    out.sort_by(|x, y| {
+        let (kx, ky) = (key(x), key(y));
+        kx.0.cmp(&ky.0)
+            .then(kx.1.total_cmp(&ky.1))
+            .then(kx.2.total_cmp(&ky.2))
+    });
+    out
+}

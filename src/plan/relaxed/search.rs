@@ -1,0 +1,254 @@
+//! The search beyond rounding: repaired choices evaluated, the dive (fix the most certain
+//! choice, re-solve, back up), reassignment and local moves over the assignment.
+
+use super::relaxation::{relax_all, Fixings, Sectors};
+use crate::geometry::Point;
+use crate::plan::choices::{self, assignment_is_free};
+use crate::plan::continuous::{self, Choice, Continuous};
+use crate::plan::instance::Instance;
+use continuous::better;
+
+/// Objective of a repaired choice: (squared error, time steps), lexicographic.
+pub(super) fn evaluate(inst: &Instance, choice: &Choice) -> Option<Continuous> {
+    continuous::solve(inst, choice).ok()
+}
+
+/// Why the continuous part of `choice` fails, for reports.
+pub(super) fn failure(inst: &Instance, choice: &Choice) -> String {
+    match continuous::solve(inst, choice) {
+        Err(
+            continuous::ContinuousFailure::Infeasible(w) | continuous::ContinuousFailure::Solver(w),
+        ) => w,
+        Ok(_) => "the rounded choice is feasible".into(),
+    }
+}
+
+/// Fix the most certain open choice to its heaviest value, re-solve, repeat; back up one
+/// choice at a time when the relaxation turns infeasible. Returns the completed fixings.
+pub(super) fn dive(inst: &Instance, sec: &Sectors, budget: usize) -> Option<Fixings> {
+    let assign = assignment_is_free(inst);
+    let counts: Vec<usize> = inst.kinds.iter().map(|k| k.count).collect();
+    let mut fix = Fixings::none(inst);
+    // Decisions made, and the values already tried at each depth.
+    let mut stack: Vec<(bool, usize, Vec<usize>)> = Vec::new();
+    let mut solves = 0;
+    while solves < budget {
+        solves += 1;
+        let best = relax_all(inst, &fix, sec).into_iter().next();
+        let Some(best) = best else {
+            // Back up: undo the last decision and try its next value.
+            loop {
+                let (is_kind, var, tried) = stack.pop()?;
+                if is_kind {
+                    fix.kinds[var] = None
+                } else {
+                    fix.vertices[var] = None
+                }
+                let next = next_value(
+                    inst,
+                    &fix,
+                    &counts,
+                    &best_weights_uniform(inst, is_kind),
+                    is_kind,
+                    &tried,
+                );
+                if let Some(v) = next {
+                    let mut tried = tried;
+                    tried.push(v);
+                    if is_kind {
+                        fix.kinds[var] = Some(v)
+                    } else {
+                        fix.vertices[var] = Some(v)
+                    }
+                    stack.push((is_kind, var, tried));
+                    break;
+                }
+            }
+            continue;
+        };
+        if fix.complete(assign) {
+            return Some(fix);
+        }
+        // The most certain unfixed choice.
+        let mut pick: Option<(f64, bool, usize)> = None;
+        for (o, row) in best.kind_weights.iter().enumerate() {
+            if fix.kinds[o].is_none() {
+                let conf = confidence(row);
+                if pick.is_none_or(|p| conf > p.0) {
+                    pick = Some((conf, true, o));
+                }
+            }
+        }
+        if assign {
+            for (i, row) in best.vertex_weights.iter().enumerate() {
+                if fix.vertices[i].is_none() {
+                    let conf = confidence(row);
+                    if pick.is_none_or(|p| conf > p.0) {
+                        pick = Some((conf, false, i));
+                    }
+                }
+            }
+        }
+        let (_, is_kind, var) = pick?;
+        let weights = if is_kind {
+            &best.kind_weights[var]
+        } else {
+            &best.vertex_weights[var]
+        };
+        let v = next_value(inst, &fix, &counts, weights, is_kind, &[])?;
+        if is_kind {
+            fix.kinds[var] = Some(v)
+        } else {
+            fix.vertices[var] = Some(v)
+        }
+        stack.push((is_kind, var, vec![v]));
+    }
+    None
+}
+
+pub(super) fn confidence(row: &[f64]) -> f64 {
+    let total: f64 = row.iter().sum();
+    if total <= 0.0 {
+        return 0.0;
+    }
+    row.iter().cloned().fold(0.0, f64::max) / total
+}
+
+pub(super) fn best_weights_uniform(inst: &Instance, is_kind: bool) -> Vec<f64> {
+    vec![1.0; if is_kind { inst.kinds.len() } else { inst.n() }]
+}
+
+/// The heaviest value for a choice that is still available (inventory left, vertex free) and
+/// not yet tried.
+pub(super) fn next_value(
+    inst: &Instance,
+    fix: &Fixings,
+    counts: &[usize],
+    weights: &[f64],
+    is_kind: bool,
+    tried: &[usize],
+) -> Option<usize> {
+    let available = |v: usize| {
+        if tried.contains(&v) {
+            return false;
+        }
+        if is_kind {
+            fix.kinds.iter().filter(|k| **k == Some(v)).count() < counts[v]
+        } else {
+            !fix.vertices.contains(&Some(v))
+        }
+    };
+    let size = if is_kind { inst.kinds.len() } else { inst.n() };
+    (0..size)
+        .filter(|&v| available(v))
+        .max_by(|&x, &y| weights[x].total_cmp(&weights[y]))
+}
+
+/// The choice of complete fixings.
+pub(super) fn fixed_choice(inst: &Instance, fix: &Fixings) -> Choice {
+    let kinds: Vec<usize> = fix.kinds.iter().map(|k| k.expect("complete")).collect();
+    let vertex_of = if assignment_is_free(inst) {
+        fix.vertices.iter().map(|v| v.expect("complete")).collect()
+    } else {
+        (0..inst.n()).collect()
+    };
+    choices::choice(inst, &kinds, vertex_of)
+}
+
+/// Alternate between the continuous part and the assignment: with the motion fixed, give each
+/// robot the vertex nearest its final position (Hungarian method on squared distances), re-solve,
+/// and keep going while the plan improves.
+pub(super) fn reassign(
+    inst: &Instance,
+    mut choice: Choice,
+    mut sol: Continuous,
+    rounds: usize,
+) -> (Choice, Continuous) {
+    let n = inst.n();
+    for _ in 0..rounds {
+        let mut vertex_target = vec![Point::zeros(); n];
+        for (i, &k) in choice.vertex_of.iter().enumerate() {
+            vertex_target[k] = sol.targets[i];
+        }
+        let finals: Vec<Point> = (0..n).map(|i| sol.targets[i] + sol.errors[i]).collect();
+        let w: Vec<Vec<f64>> = finals
+            .iter()
+            .map(|f| {
+                vertex_target
+                    .iter()
+                    .map(|g| -(f - g).norm_squared())
+                    .collect()
+            })
+            .collect();
+        let vertex_of = choices::assign_max(&w);
+        if vertex_of == choice.vertex_of {
+            break;
+        }
+        let next = Choice {
+            vertex_of,
+            ..choice.clone()
+        };
+        match evaluate(inst, &next) {
+            Some(s) if better(&s, &sol) => (choice, sol) = (next, s),
+            _ => break,
+        }
+    }
+    (choice, sol)
+}
+
+/// Local search over the assignment moves pairwise swaps cannot make in one step: 3-cycles
+/// and pairs of disjoint swaps; first improvement, within `budget` re-solves.
+pub(super) fn deeper_moves(
+    inst: &Instance,
+    mut choice: Choice,
+    mut sol: Continuous,
+    mut budget: usize,
+) -> (Choice, Continuous) {
+    let n = inst.n();
+    let moves = |v: &[usize]| -> Vec<Vec<usize>> {
+        let mut out = Vec::new();
+        for i in 0..n {
+            for j in i + 1..n {
+                for k in j + 1..n {
+                    let (a, b, d) = (v[i], v[j], v[k]);
+                    for (x, y, z) in [(d, a, b), (b, d, a)] {
+                        let mut w = v.to_vec();
+                        (w[i], w[j], w[k]) = (x, y, z);
+                        out.push(w);
+                    }
+                    for l in k + 1..n {
+                        for (p, q, r, t) in [(i, j, k, l), (i, k, j, l), (i, l, j, k)] {
+                            let mut w = v.to_vec();
+                            w.swap(p, q);
+                            w.swap(r, t);
+                            out.push(w);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    };
+    let mut improved = true;
+    while improved && budget > 0 {
+        improved = false;
+        for vertex_of in moves(&choice.vertex_of) {
+            if budget == 0 {
+                break;
+            }
+            budget -= 1;
+            let c = Choice {
+                vertex_of,
+                ..choice.clone()
+            };
+            if let Some(s) = evaluate(inst, &c) {
+                if better(&s, &sol) {
+                    (choice, sol) = (c, s);
+                    improved = true;
+                    break;
+                }
+            }
+        }
+    }
+    (choice, sol)
+}
