@@ -1,9 +1,17 @@
 //! magswarm: motion planning for swarms of magnetically actuated millirobots that all feel one
 //! uniform field.
 //!
-//! Data flows one way: a problem file ([`input`]) becomes a [`Problem`]; a motion
-//! [`Schedule`] of [`Primitive`]s is simulated exactly ([`sim`]); results are exported
-//! ([`export`]). Robot `i` is always at `p_i(0) + s_i A + t_i B` ([`sim::UnitState`]).
+//! Data flows one way: a problem file is read and validated ([`input`]) into a [`Problem`]
+//! ([`problem`]); a planner ([`plan`], all behind one trait) makes the discrete and continuous
+//! choices and the whole-step [`Schedule`] of [`Primitive`]s; the [`pipeline`] verifies the
+//! plan by exact simulation ([`verify`] over [`sim`]), makes the coil field ([`field`]) and
+//! reports a [`status::Status`]; results are exported ([`export`], [`figure`]). [`batch`] runs
+//! many problems and writes `summary.csv`; [`compare`] runs planners against each other on the
+//! library and on [`generate`]d instances. Robot `i` is always at `p_i(0) + s_i A + t_i B`
+//! ([`sim::UnitState`]).
+//!
+//! The ground floor (`geometry`, `robot`, `motion`, `sim`, `field`, `solver`, `status`) depends
+//! on nothing above it; nothing reaches back up the flow.
 
 pub mod batch;
 pub mod closed_form;
