@@ -50,11 +50,11 @@ fn mm(v: Option<f64>) -> String {
 fn table(out: &mut String, aggs: &[&Aggregate]) {
     let _ = writeln!(
         out,
-        "| planner | problems | runs | success | solved / approx. | infeas. | failed verif. | failed | timeout | median time (ms) | p95 time (ms) | median steps | mean error (mm) | max error (mm) | median gap | max gap |"
+        "| planner | problems | runs | success | solved / approx. | infeas. | failed verif. | failed | timeout | not applicable | median time (ms) | p95 time (ms) | median steps | mean error (mm) | max error (mm) | median gap | max gap |"
     );
     let _ = writeln!(
         out,
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     for a in aggs {
         let mut failed = a.failed.to_string();
@@ -70,7 +70,7 @@ fn table(out: &mut String, aggs: &[&Aggregate]) {
         let _ =
             writeln!(
             out,
-            "| {} | {} | {} | {:.1}% | {} / {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {:.1}% | {} / {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             a.planner,
             a.problems,
             a.runs,
@@ -81,6 +81,7 @@ fn table(out: &mut String, aggs: &[&Aggregate]) {
             a.failed_verification,
             failed,
             a.timeout,
+            a.not_applicable,
             ms(a.median_time_ms),
             ms(a.p95_time_ms),
             opt(a.median_steps, 0),
