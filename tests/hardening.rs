@@ -444,6 +444,28 @@ fn exact_refuses_swarms_beyond_its_size() {
         targets.push(format!("[{}, 40]", -48 + 8 * k));
     }
     toml += &format!("[targets]\npoints_mm = [{}]\n", targets.join(", "));
+    let dir = Dir::new();
+    dir.write("big.toml", &toml);
+    let out = dir.run(&[
+        "solve",
+        "big.toml",
+        "--planner",
+        "exact,relaxed",
+        "--out",
+        "out",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "exact is too large: a surprise");
+    let (h, rows) = read_csv(&dir.path().join("out/summary.csv"));
+    assert_eq!(&rows[0][col(&h, "status")], "too large");
+    assert_eq!(
+        &rows[0][col(&h, "reason")],
+        "too large for exact (n = 13, limit 12)"
+    );
+    assert_ne!(
+        &rows[1][col(&h, "status")],
+        "too large",
+        "relaxed takes 13 robots"
+    );
     let problem = magswarm::input::parse_problem(std::path::Path::new("big.toml"), &toml).unwrap();
     let report =
         magswarm::pipeline::solve(&problem, magswarm::plan::planner("exact").unwrap().as_ref());

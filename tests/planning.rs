@@ -251,3 +251,43 @@ fn a_spent_budget_stops_the_search_and_says_so() {
         assert!(relaxed.notes.iter().any(|n| n.contains("budget ran out")));
     }
 }
+
+#[test]
+fn errors_are_measured_against_the_files_targets() {
+    // Fixed targets are the file's numbers, not the solver's reconstruction of them: the
+    // exported target equals the file's to far better than the solver's 1e-9.
+    for planner in ["relaxed", "exact", "maneuver"] {
+        let r = solve("two_robots.toml", planner);
+        let plan = r.plan.as_ref().unwrap();
+        let file = [(10.0, 25.0), (-15.0, 30.0)];
+        for (t, (x, y)) in plan.targets.iter().zip(file) {
+            assert!(
+                (t.x - x).abs() < 1e-12 && (t.y - y).abs() < 1e-12,
+                "{planner}: {t:?}"
+            );
+        }
+    }
+    // Far from the origin, where 1e-9 relative is micrometres.
+    let text = std::fs::read_to_string(crate::util::root().join("problems/two_robots.toml"))
+        .unwrap()
+        .replace(
+            "[swarm]",
+            "[workspace]\nwidth_mm = 5000\nheight_mm = 5000\n\n[swarm]",
+        )
+        .replace("start_mm = [-20, -30]", "start_mm = [1980, 1970]")
+        .replace("start_mm = [20, -30]", "start_mm = [2020, 1970]")
+        .replace(
+            "points_mm = [[10, 25], [-15, 30]]",
+            "points_mm = [[2010, 2025], [1985, 2030]]",
+        );
+    let problem = magswarm::input::parse_problem(Path::new("far.toml"), &text).unwrap();
+    let r = pipeline::solve(&problem, plan::planner("relaxed").unwrap().as_ref());
+    assert_eq!(r.status, Status::Solved, "{:?}", r.reason);
+    let v = r.verification.as_ref().unwrap();
+    let finals = &v.finals;
+    let file = [(2010.0, 2025.0), (1985.0, 2030.0)];
+    for (f, (x, y)) in finals.iter().zip(file) {
+        let e = ((f.x - x).powi(2) + (f.y - y).powi(2)).sqrt();
+        assert!(e < 1e-6, "ends {e:.3e} mm from the file's target");
+    }
+}

@@ -342,7 +342,7 @@ impl Model<'_> {
     fn extract(&self, x: &[f64], v: &Vars) -> Continuous {
         let n = self.inst.n();
         let pt = |k: usize| Point::new(x[k], x[k + 1]);
-        let (c, m) = (pt(v.c), pt(v.m));
+        let (c, m) = self.inst.snap(pt(v.c), pt(v.m));
         let legs: Vec<Leg> = v
             .legs
             .iter()
@@ -625,10 +625,15 @@ fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous) {
         let residual = out.residuals(robots);
         let walk = out.legs.iter().rposition(|l| l.walk && l.d.norm() > 1e-9);
         let tumble = out.legs.iter().rposition(|l| !l.walk && l.d.norm() > 1e-9);
-        // Unknowns: dA (2), dB (2), dc (2, if free), dm (2, if free).
-        let c_free = !inst.centre.is_fixed();
+        // Unknowns: dA (2), dB (2), dc (one per free centre axis), dm (2, if free).
+        let c_axes: Vec<usize> = [inst.centre.x, inst.centre.y]
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| !r.is_fixed())
+            .map(|(k, _)| k)
+            .collect();
         let m_free = !inst.pose_fixed();
-        let cols = 4 + 2 * usize::from(c_free) + 2 * usize::from(m_free);
+        let cols = 4 + c_axes.len() + 2 * usize::from(m_free);
         let mut j = nalgebra::DMatrix::<f64>::zeros(2 * n, cols);
         let mut r = nalgebra::DVector::<f64>::zeros(2 * n);
         for i in 0..n {
@@ -643,10 +648,10 @@ fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous) {
                     j[(row, 2 + axis)] = t;
                 }
                 let mut col = 4;
-                if c_free {
-                    j[(row, col + axis)] = -1.0;
-                    col += 2;
+                if let Some(k) = c_axes.iter().position(|&a| a == axis) {
+                    j[(row, col + k)] = -1.0;
                 }
+                col += c_axes.len();
                 if m_free {
                     let (cx, cy) = if axis == 0 {
                         (-vk.x, vk.y)
@@ -677,9 +682,9 @@ fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous) {
         }
         let mut col = 4;
         let mut dc = Point::zeros();
-        if c_free {
-            dc = Point::new(dx[col], dx[col + 1]);
-            col += 2;
+        for &axis in &c_axes {
+            dc[axis] = dx[col];
+            col += 1;
         }
         let dm = if m_free {
             Point::new(dx[col], dx[col + 1])

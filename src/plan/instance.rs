@@ -143,6 +143,19 @@ impl Instance {
         self.radius.is_fixed() && self.rotation_deg.is_fixed()
     }
 
+    /// The pose (`c`, `m`) with every fixed value replaced by the file's own number, so that
+    /// targets of a fixed pose are the file's targets, not a solver's approximation of them.
+    pub fn snap(&self, c: Point, m: Point) -> (Point, Point) {
+        let pick = |range: Interval, v: f64| if range.is_fixed() { range.min } else { v };
+        let c = Point::new(pick(self.centre.x, c.x), pick(self.centre.y, c.y));
+        let m = if self.pose_fixed() {
+            Self::pose(self.radius.min, self.rotation_deg.min)
+        } else {
+            m
+        };
+        (c, m)
+    }
+
     /// Final target of vertex `k` for pose (`c`, `m`).
     pub fn target(&self, k: usize, c: Point, m: Point) -> Point {
         let v = self.vertices[k];
