@@ -291,3 +291,32 @@ fn errors_are_measured_against_the_files_targets() {
         assert!(e < 1e-6, "ends {e:.3e} mm from the file's target");
     }
 }
+
+#[test]
+fn exactly_reachable_targets_are_reached_exactly() {
+    // Planted: five given robots, targets p_i + s_i A + t_i B for a chosen (A, B), so exactly
+    // reachable by construction; no planner may call them approximate.
+    let seps = [3.0, 5.0, 7.0, 9.0, 4.0];
+    let (a, b) = ((1.7, 2.9), (-0.8, 1.3));
+    let mut toml = String::from("format = 1\n[swarm]\n");
+    let mut targets = Vec::new();
+    for (k, s) in seps.iter().enumerate() {
+        let p = (-40.0 + 20.0 * k as f64, -35.0);
+        toml += &format!(
+            "[[swarm.robot]]\nname = \"r{k}\"\npivot_separation_mm = {s}\nstart_mm = [{}, {}]\n",
+            p.0, p.1
+        );
+        let q = (p.0 + s * a.0 + 10.0 * b.0, p.1 + s * a.1 + 10.0 * b.1);
+        targets.push(format!("[{}, {}]", q.0, q.1));
+    }
+    toml += &format!(
+        "[targets]\npoints_mm = [{}]\n[limits]\nmin_distance_mm = 6\n",
+        targets.join(", ")
+    );
+    let problem = magswarm::input::parse_problem(Path::new("planted.toml"), &toml).unwrap();
+    for planner in ["relaxed", "exact"] {
+        let r = pipeline::solve(&problem, plan::planner(planner).unwrap().as_ref());
+        assert_eq!(r.status, Status::Solved, "{planner}: {:?}", r.reason);
+        assert!(r.verification.as_ref().unwrap().max_error_mm < 1e-6);
+    }
+}

@@ -576,14 +576,47 @@ pub fn min_error(
     }
     let (first, state) =
         Model { inst, choice }.solve_stage(Stage::Error, Linearisation::default())?;
+    // The interior-point solve can stop short of an exact solution; where exactness is a
+    // linear question, decide it.
+    let stopped_short = first.error_sq <= STOPPED_SHORT_ERROR_SQ
+        && reach_residual_sq(inst, choice).is_some_and(|r| r <= EXACT_ERROR_SQ);
     Ok((
-        if first.error_sq <= EXACT_ERROR_SQ {
+        if first.error_sq <= EXACT_ERROR_SQ || stopped_short {
             0.0
         } else {
             first.error_sq
         },
         state,
     ))
+}
+
+/// A least squared error this small (mm^2) may be the solver stopping short of exactness.
+const STOPPED_SHORT_ERROR_SQ: f64 = 1e-4;
+
+/// With given starts and a fixed pose the targets are fixed, and robot `i` can reach only
+/// `p_i + s_i A + t_i B`: the least squared error over all (A, B), ignoring every other
+/// constraint, is a linear least-squares problem in four unknowns. `None` when the starts or the
+/// pose are free (then it is not linear).
+pub fn reach_residual_sq(inst: &Instance, choice: &Choice) -> Option<f64> {
+    if !inst.pose_fixed() || !inst.centre.is_fixed() {
+        return None;
+    }
+    let n = inst.n();
+    let (c, m) = inst.snap(Point::zeros(), Point::zeros());
+    let mut j = nalgebra::DMatrix::<f64>::zeros(2 * n, 4);
+    let mut r = nalgebra::DVector::<f64>::zeros(2 * n);
+    for (i, slot) in inst.slots.iter().enumerate() {
+        let p = slot.start?;
+        let robot = &choice.robots[i];
+        let q = inst.target(choice.vertex_of[i], c, m);
+        for axis in 0..2 {
+            j[(2 * i + axis, axis)] = robot.primary_separation();
+            j[(2 * i + axis, 2 + axis)] = robot.tumble_length;
+            r[2 * i + axis] = q[axis] - p[axis];
+        }
+    }
+    let x = j.clone().svd(true, true).solve(&r, 1e-12).ok()?;
+    Some((j * x - r).norm_squared())
 }
 
 /// Least time for `choice` with squared pattern error at most `error_sq`, starting from the
