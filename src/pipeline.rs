@@ -14,6 +14,9 @@ use std::time::Instant;
 
 pub use crate::status::Status;
 
+/// Relative tolerance within which a bound meeting the objective proves a plan optimal.
+pub const OPTIMALITY_TOLERANCE: f64 = 1e-9;
+
 /// Room (in tumble lengths) kept from the walls at every tumble leg when a plan whose split
 /// tumbles left the workspace is planned again.
 const REPAIR_TUMBLE_ROOM: f64 = 0.5;
@@ -36,6 +39,7 @@ pub struct Report {
     pub lower_bound: Option<f64>,
     /// (objective - lower_bound) / objective.
     pub gap: Option<f64>,
+    /// Proven optimal: the lower bound meets the objective within [`OPTIMALITY_TOLERANCE`].
     pub optimal: bool,
     pub notes: Vec<String>,
     /// Planning time (discrete and continuous choices, paths, steps), ms.
@@ -287,6 +291,12 @@ fn whole_steps(
     } else {
         (rms, cand.lower_bound.map(|sq| (sq / n).sqrt()))
     };
+    let mut notes = cand.notes.clone();
+    if cand.optimal
+        && lower_bound.is_some_and(|lb| objective - lb > OPTIMALITY_TOLERANCE * objective.max(1.0))
+    {
+        notes.push("optimal in the continuous model; whole steps make the plan longer than its bound, so not proven optimal".into());
+    }
     let gap = lower_bound.map(|lb| {
         if objective > 0.0 {
             ((objective - lb) / objective).max(0.0)
@@ -306,8 +316,12 @@ fn whole_steps(
         objective: Some(objective),
         lower_bound,
         gap,
-        optimal: cand.optimal,
-        notes: cand.notes.clone(),
+        // Optimal only with a proof in the plan's own unit: its bound meets it (the planner's
+        // claim concerns its continuous model, which whole steps can exceed).
+        optimal: cand.optimal
+            && lower_bound
+                .is_some_and(|lb| objective - lb <= OPTIMALITY_TOLERANCE * objective.max(1.0)),
+        notes,
         solve_ms,
     }
 }
