@@ -12,4 +12,5 @@ mod input;
 mod maneuvers;
 mod model;
 mod planning;
+mod planted;
 mod util;
