@@ -148,6 +148,13 @@ pub struct Linearisation {
     scale_dir: Option<Point>,
 }
 
+impl Linearisation {
+    /// Whether nothing non-convex was linearised: the solve it came from is a true optimum.
+    pub fn is_convex(&self) -> bool {
+        self.cuts.is_empty() && self.scale_dir.is_none()
+    }
+}
+
 #[derive(Clone, Copy, PartialEq)]
 enum Stage {
     /// Minimise squared error.
@@ -491,7 +498,7 @@ impl Model<'_> {
             pending = self.violations(&out, &state.cuts);
             again |= !pending.is_empty();
             if !again {
-                out.convex = state.cuts.is_empty() && state.scale_dir.is_none();
+                out.convex = state.is_convex();
                 return Ok((out, state));
             }
         }

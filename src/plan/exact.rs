@@ -86,6 +86,9 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
         .flatten()
         .map(|e| e.0)
         .fold(f64::INFINITY, f64::min);
+    // A choice whose least error needed linearised constraints may have more error than its
+    // true least: then the best over choices is not proven.
+    let errors_convex = errors.iter().flatten().all(|(_, state)| state.is_convex());
     if !best_error.is_finite() {
         if cut {
             return Err(PlanError::Failed(format!(
@@ -111,7 +114,7 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
     };
     let tolerance = bound * 1e-6 + EXACT_ERROR_SQ;
     let mut best: Option<(Choice, Continuous)> = None;
-    let mut convex = true;
+    let mut convex = errors_convex;
     let mut time_reason: Option<String> = None;
     let mut time_trouble: Option<String> = None;
     let mut ranked: Vec<(Choice, Continuous)> = Vec::new();
