@@ -555,3 +555,28 @@ fn the_library_is_as_its_files_expect_and_a_surprise_exits_1() {
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out.stderr).contains("unknown planner 'nope'"));
 }
+
+#[test]
+fn oversized_files_and_descriptions_are_refused() {
+    let dir = Dir::new();
+    // A file over 16 MiB is refused before it is read whole.
+    let big = two_robots() + &format!("# {}\n", "x".repeat(17 << 20));
+    dir.write("big.toml", &big);
+    let out = dir.run(&["check", "big.toml"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("16 MiB"),
+        "{}",
+        text(&out.stderr)
+    );
+    let long = two_robots().replacen(
+        "description = \"",
+        &format!("description = \"{}", "d".repeat(5000)),
+        1,
+    );
+    dir.write("long.toml", &long);
+    let out = dir.run(&["check", "long.toml"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(err.contains("description") && err.contains("4096"), "{err}");
+}
