@@ -83,9 +83,6 @@ pub struct Outcome {
     pub row: SummaryRow,
     /// The readable report.
     pub text: String,
-    /// Verified (solved or approximate) and, with an output folder, exported. Whether that was
-    /// expected is the row's `as_expected`.
-    pub solved: bool,
     /// Why the plan's files could not be written, if they could not.
     pub export_error: Option<String>,
 }
@@ -98,9 +95,17 @@ pub struct Batch {
     pub summary: Option<PathBuf>,
 }
 
+impl Outcome {
+    /// Verified (solved or approximate) and, with an output folder, exported (an export
+    /// failure makes the row `export failed`). Whether that was expected is `row.as_expected`.
+    pub fn solved(&self) -> bool {
+        self.row.status.verified()
+    }
+}
+
 impl Batch {
     pub fn unsolved(&self) -> usize {
-        self.outcomes.iter().filter(|o| !o.solved).count()
+        self.outcomes.iter().filter(|o| !o.solved()).count()
     }
 
     /// Rows whose status differs from what their file expects (refused files included).
@@ -272,7 +277,6 @@ fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome
             return Outcome {
                 row: SummaryRow::refused(name, planner.unwrap_or(DEFAULT_PLANNER), why.clone()),
                 text: format!("refused {why}\n"),
-                solved: false,
                 export_error: None,
             }
         }
@@ -302,7 +306,6 @@ fn solve_one(problem: &Problem, name: &str, settings: &Settings) -> Outcome {
         return Outcome {
             row: SummaryRow::refused(&problem.name, name, why.clone()),
             text: format!("{} [{name}]: {why}\n", problem.name),
-            solved: false,
             export_error: None,
         };
     };
@@ -329,7 +332,6 @@ fn solve_one(problem: &Problem, name: &str, settings: &Settings) -> Outcome {
             Outcome {
                 row,
                 text,
-                solved: report.status.verified() && export_error.is_none(),
                 export_error,
             }
         }
@@ -341,7 +343,6 @@ fn solve_one(problem: &Problem, name: &str, settings: &Settings) -> Outcome {
             Outcome {
                 row,
                 text: format!("{} [{name}]: failed\n  reason: {why}\n", problem.name),
-                solved: false,
                 export_error: None,
             }
         }

@@ -292,9 +292,11 @@ fn whole_steps(
         (rms, cand.lower_bound.map(|sq| (sq / n).sqrt()))
     };
     let mut notes = cand.notes.clone();
-    if cand.optimal
-        && lower_bound.is_some_and(|lb| objective - lb > OPTIMALITY_TOLERANCE * objective.max(1.0))
-    {
+    // Optimal only with a proof in the plan's own unit: its bound meets it (the planner's
+    // claim concerns its continuous model, which whole steps can exceed).
+    let bound_met =
+        lower_bound.is_some_and(|lb| objective - lb <= OPTIMALITY_TOLERANCE * objective.max(1.0));
+    if cand.optimal && !bound_met {
         notes.push("optimal in the continuous model; whole steps make the plan longer than its bound, so not proven optimal".into());
     }
     let gap = lower_bound.map(|lb| {
@@ -316,11 +318,7 @@ fn whole_steps(
         objective: Some(objective),
         lower_bound,
         gap,
-        // Optimal only with a proof in the plan's own unit: its bound meets it (the planner's
-        // claim concerns its continuous model, which whole steps can exceed).
-        optimal: cand.optimal
-            && lower_bound
-                .is_some_and(|lb| objective - lb <= OPTIMALITY_TOLERANCE * objective.max(1.0)),
+        optimal: cand.optimal && bound_met,
         notes,
         solve_ms,
     }

@@ -1,23 +1,6 @@
 //! Drive the real `magswarm` executable in temporary folders.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn magswarm(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_magswarm"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("runs magswarm")
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
+use crate::util::{magswarm, root, text};
 
 #[test]
 fn check_accepts_the_problem_library() {

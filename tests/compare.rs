@@ -7,13 +7,10 @@ use magswarm::generate::{self, InstanceKind};
 use magswarm::pipeline::{self, Status};
 use magswarm::plan;
 use std::collections::{HashMap, HashSet};
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 use std::time::Duration;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use crate::util::root;
 
 fn library(name: &str) -> Case {
     Case::from_file(&root().join("problems").join(name))
@@ -214,11 +211,7 @@ fn close(a: Option<f64>, b: Option<f64>, what: &str) {
 }
 
 fn magswarm(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_magswarm"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("runs magswarm")
+    crate::util::magswarm(args, &root())
 }
 
 #[test]

@@ -4,24 +4,10 @@ use magswarm::geometry::Point;
 use magswarm::motion::{PivotEnd, Primitive, Schedule, TumbleSense};
 use magswarm::robot::{Footprint, Robot};
 use magswarm::sim::{Simulator, SwarmState};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn records(path: &Path) -> (csv::StringRecord, Vec<csv::StringRecord>) {
-    let mut r = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let h = r.headers().unwrap().clone();
-    (h, r.records().map(|x| x.unwrap()).collect())
-}
-
-fn col(h: &csv::StringRecord, name: &str) -> usize {
-    h.iter()
-        .position(|c| c == name)
-        .unwrap_or_else(|| panic!("no column {name}"))
-}
+use crate::util::{col, read_csv as records, root};
 
 fn num(r: &csv::StringRecord, i: usize) -> f64 {
     r[i].parse().unwrap()

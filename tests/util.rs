@@ -14,6 +14,15 @@ pub fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
 
+/// Run the real `magswarm args...` in `dir`.
+pub fn magswarm(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_magswarm"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("runs magswarm")
+}
+
 /// A temporary folder, removed when dropped.
 pub struct Dir {
     dir: tempfile::TempDir,
@@ -47,11 +56,7 @@ impl Dir {
 
     /// Run `magswarm args...` in this folder.
     pub fn run(&self, args: &[&str]) -> Output {
-        Command::new(env!("CARGO_BIN_EXE_magswarm"))
-            .args(args)
-            .current_dir(self.path())
-            .output()
-            .expect("runs magswarm")
+        magswarm(args, self.path())
     }
 
     /// Every file below this folder, relative to it, sorted.
