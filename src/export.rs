@@ -332,23 +332,34 @@ pub struct SummaryRow {
     pub as_expected: bool,
     pub robots: usize,
     pub steps: usize,
+    pub pivot_steps: usize,
+    pub tumbles: usize,
+    pub turns: usize,
     #[serde(serialize_with = "finite")]
     pub duration_s: f64,
+    /// A lower bound on the duration of every plan at least as accurate, when proven.
+    #[serde(serialize_with = "finite_opt")]
+    pub lower_bound_s: Option<f64>,
+    /// (duration_s - lower_bound_s) / duration_s.
+    #[serde(serialize_with = "finite_opt")]
+    pub gap: Option<f64>,
+    /// Proven optimal (the duration meets its bound; an approximate plan's error meets its).
+    pub optimal: bool,
     #[serde(serialize_with = "finite_opt")]
     pub max_error_mm: Option<f64>,
     /// Smallest clearance of a footprint to a wall or obstacle (mm).
     #[serde(serialize_with = "finite_opt")]
     pub min_clearance_mm: Option<f64>,
+    /// RMS pattern error (mm) of approximate plans.
     #[serde(serialize_with = "finite_opt")]
-    pub objective: Option<f64>,
+    pub rms_error_mm: Option<f64>,
+    /// A lower bound on the RMS pattern error of every plan, when proven.
     #[serde(serialize_with = "finite_opt")]
-    pub lower_bound: Option<f64>,
+    pub error_bound_mm: Option<f64>,
     #[serde(serialize_with = "finite")]
     pub solve_ms: f64,
     #[serde(serialize_with = "finite_opt")]
     pub min_robot_distance_mm: Option<f64>,
-    #[serde(serialize_with = "finite_opt")]
-    pub gap: Option<f64>,
     pub reason: String,
 }
 
@@ -364,15 +375,22 @@ impl SummaryRow {
             as_expected: false,
             robots: report.plan.as_ref().map_or(0, |p| p.robots.len()),
             steps: report.steps(),
+            pivot_steps: report.counts().0,
+            tumbles: report.counts().1,
+            turns: report.counts().2,
             duration_s: report.duration_s(),
+            lower_bound_s: report.lower_bound_s,
+            gap: report.gap,
+            optimal: report.optimal,
             max_error_mm: v.map(|v| v.max_error_mm),
             min_clearance_mm: v
                 .and_then(|v| finite(v.min_wall_clearance_mm.min(v.min_obstacle_clearance_mm))),
-            objective: report.objective,
-            lower_bound: report.lower_bound,
+            rms_error_mm: report
+                .objective
+                .filter(|_| report.status == crate::status::Status::Approximate),
+            error_bound_mm: report.error_bound_mm,
             solve_ms: report.solve_ms,
             min_robot_distance_mm: v.and_then(|v| finite(v.min_pair_distance_mm)),
-            gap: report.gap,
             reason: report.reason.clone().unwrap_or_default(),
         }
     }

@@ -35,11 +35,16 @@ pub struct Report {
     pub field: Option<(Vec<field::FieldSample>, Vec<field::CurrentSample>)>,
     /// Duration (s) for solved plans; RMS pattern error (mm) for approximate ones.
     pub objective: Option<f64>,
-    /// A lower bound on the objective, where the planner proves one.
-    pub lower_bound: Option<f64>,
-    /// (objective - lower_bound) / objective.
+    /// A lower bound on the duration (s) of every plan at least as accurate as this one,
+    /// where the planner proves one ([`crate::plan::bound`]).
+    pub lower_bound_s: Option<f64>,
+    /// (duration - lower_bound_s) / duration (0 for a plan of no steps).
     pub gap: Option<f64>,
-    /// Proven optimal: the lower bound meets the objective within [`OPTIMALITY_TOLERANCE`].
+    /// A lower bound on the RMS pattern error (mm) of every plan, where the planner proves
+    /// one (0 when the targets are exactly reachable).
+    pub error_bound_mm: Option<f64>,
+    /// Proven optimal: the duration meets its bound within [`OPTIMALITY_TOLERANCE`] and, for
+    /// an approximate plan, its error meets the error bound.
     pub optimal: bool,
     pub notes: Vec<String>,
     /// Planning time (discrete and continuous choices, paths, steps), ms.
@@ -64,8 +69,9 @@ impl Report {
             trajectory: None,
             field: None,
             objective: None,
-            lower_bound: None,
+            lower_bound_s: None,
             gap: None,
+            error_bound_mm: None,
             optimal: false,
             notes: Vec::new(),
             solve_ms,
@@ -164,7 +170,6 @@ fn solve_with_room(
         options.push(Candidate {
             choice,
             continuous,
-            optimal: false,
             alternatives: Vec::new(),
             ..cand.clone()
         });
@@ -272,7 +277,7 @@ fn whole_steps(
         (Status::Solved, None)
     } else {
         // Only a planner that searched every choice may say the targets are out of reach.
-        let why = if cand.optimal {
+        let why = if cand.exhaustive {
             format!("targets out of exact reach: least pattern error {planned_error:.4} mm (max over robots)")
         } else {
             format!("pattern error {planned_error:.4} mm (max over robots); this planner does not decide whether the targets are exactly reachable")
@@ -281,27 +286,22 @@ fn whole_steps(
     };
     let n = plan.robots.len() as f64;
     let rms = (cand.continuous.error_sq / n).sqrt();
-    let (objective, lower_bound) = if exact {
-        let duration = plan.schedule.duration_s();
-        (
-            duration,
-            cand.lower_bound
-                .map(|steps| steps / problem.limits.step_rate_hz),
-        )
-    } else {
-        (rms, cand.lower_bound.map(|sq| (sq / n).sqrt()))
-    };
-    let mut notes = cand.notes.clone();
-    // Optimal only with a proof in the plan's own unit: its bound meets it (the planner's
-    // claim concerns its continuous model, which whole steps can exceed).
-    let bound_met =
-        lower_bound.is_some_and(|lb| objective - lb <= OPTIMALITY_TOLERANCE * objective.max(1.0));
-    if cand.optimal && !bound_met {
-        notes.push("optimal in the continuous model; whole steps make the plan longer than its bound, so not proven optimal".into());
-    }
-    let gap = lower_bound.map(|lb| {
-        if objective > 0.0 {
-            ((objective - lb) / objective).max(0.0)
+    let duration = plan.schedule.duration_s();
+    let objective = if exact { duration } else { rms };
+    let lower_bound_s = cand
+        .step_bound
+        .map(|steps| steps as f64 / problem.limits.step_rate_hz);
+    let error_bound_mm = cand.error_bound.map(|sq| (sq / n).sqrt());
+    let notes = cand.notes.clone();
+    // Optimal only with a proof in the plan's own units: the duration meets its bound, and an
+    // approximate plan's error meets the least error of all choices.
+    let duration_met =
+        lower_bound_s.is_some_and(|lb| duration - lb <= OPTIMALITY_TOLERANCE * duration.max(1.0));
+    let error_met = exact
+        || (cand.exhaustive && error_bound_mm.is_some_and(|lb| rms <= lb * (1.0 + 1e-6) + 1e-9));
+    let gap = lower_bound_s.map(|lb| {
+        if duration > 0.0 {
+            ((duration - lb) / duration).max(0.0)
         } else {
             0.0
         }
@@ -316,9 +316,10 @@ fn whole_steps(
         trajectory: Some(trajectory),
         field: coil.ok(),
         objective: Some(objective),
-        lower_bound,
+        lower_bound_s,
         gap,
-        optimal: cand.optimal && bound_met,
+        error_bound_mm,
+        optimal: duration_met && error_met,
         notes,
         solve_ms,
     }

@@ -26,16 +26,28 @@ pub fn text(r: &Report) -> String {
     } else {
         let _ = writeln!(s, "  planning {:.2} ms", r.solve_ms);
     }
-    if let Some(obj) = r.objective {
-        let lb = r.lower_bound.map_or("none".into(), |v| format!("{v:.4}"));
+    if r.objective.is_some() {
+        let lb = r
+            .lower_bound_s
+            .map_or("none".into(), |v| format!("{v:.1} s"));
         let gap = r
             .gap
             .map_or("none".into(), |g| format!("{:.2} %", 100.0 * g));
         let _ = writeln!(
             s,
-            "  objective {obj:.4}, lower bound {lb}, gap {gap}{}",
+            "  duration lower bound {lb}, gap {gap}{}",
             if r.optimal { ", optimal" } else { "" }
         );
+        if r.status == crate::status::Status::Approximate {
+            let eb = r
+                .error_bound_mm
+                .map_or("none".into(), |v| format!("{v:.4} mm"));
+            let _ = writeln!(
+                s,
+                "  RMS pattern error {:.4} mm, lower bound {eb}",
+                r.objective.unwrap_or(0.0)
+            );
+        }
     }
     if let Some(v) = &r.verification {
         let _ = writeln!(

@@ -53,8 +53,14 @@ fn a_batch_writes_every_file_and_survives_a_broken_problem() {
         "duration_s",
         "max_error_mm",
         "min_clearance_mm",
-        "objective",
-        "lower_bound",
+        "pivot_steps",
+        "tumbles",
+        "turns",
+        "lower_bound_s",
+        "gap",
+        "optimal",
+        "rms_error_mm",
+        "error_bound_mm",
         "solve_ms",
     ] {
         col(&h, c);
@@ -69,6 +75,13 @@ fn a_batch_writes_every_file_and_survives_a_broken_problem() {
     assert_eq!(status_of("two_robots"), "solved");
     assert_eq!(status_of("triangle"), "solved");
     assert_eq!(status_of("broken"), "invalid");
+    // Counts add up to the steps; a proven bound lies below the duration.
+    for r in rows.iter().filter(|r| &r[0] != "broken") {
+        let n = |c: &str| r[col(&h, c)].parse::<f64>().unwrap();
+        assert_eq!(n("pivot_steps") + n("tumbles") + n("turns"), n("steps"));
+        assert!(n("lower_bound_s") <= n("duration_s") + 1e-9);
+        assert!((0.0..=1.0).contains(&n("gap")));
+    }
 
     for problem in ["two_robots", "triangle"] {
         let d = out.join(problem).join("relaxed");

@@ -320,3 +320,36 @@ fn exactly_reachable_targets_are_reached_exactly() {
         assert!(r.verification.as_ref().unwrap().max_error_mm < 1e-6);
     }
 }
+
+#[test]
+fn the_duration_bound_counts_the_whole_steps_of_the_displacement() {
+    // Two robots (s = 3 and 9, t = 10) with given starts and fixed targets reached by the unit
+    // displacements A = (1, 0), B = (0, 2.5): rank 4, so A and B are the only ones. With
+    // theta_max = 45 deg a pivot step moves a unit robot at most sin(22.5 deg) = 0.383, so
+    // ceil(1 / 0.383) = 3 pivot steps; |B| = 2.5 needs 3 tumbles: 6 steps, 3 s at 2 Hz.
+    let starts = [(-20.0, -20.0), (20.0, -20.0)];
+    let seps = [3.0, 9.0];
+    let mut toml = String::from("format = 1\n[swarm]\n");
+    let mut points = Vec::new();
+    for (i, (&(x, y), s)) in starts.iter().zip(seps).enumerate() {
+        toml += &format!(
+            "[[swarm.robot]]\nname = \"r{i}\"\npivot_separation_mm = {s}\nstart_mm = [{x}, {y}]\n"
+        );
+        points.push(format!("[{}, {}]", x + s, y + 25.0));
+    }
+    toml += &format!(
+        "[targets]\npoints_mm = [{}]\n[limits]\nsweep_min_deg = 5\nsweep_max_deg = 45\n",
+        points.join(", ")
+    );
+    let problem = magswarm::input::parse_problem(Path::new("bound.toml"), &toml).unwrap();
+    for name in ["exact", "relaxed"] {
+        let r = pipeline::solve(&problem, plan::planner(name).unwrap().as_ref());
+        assert_eq!(r.status, Status::Solved, "{name}: {:?}", r.reason);
+        let lb = r.lower_bound_s.expect("a proven bound");
+        assert!((lb - 3.0).abs() < 1e-9, "{name}: bound {lb} s");
+        assert!(r.duration_s() >= lb - 1e-9);
+        let gap = r.gap.unwrap();
+        assert!((gap - (r.duration_s() - lb) / r.duration_s()).abs() < 1e-12);
+        assert_eq!(r.optimal, r.duration_s() <= lb + 1e-9, "{name}");
+    }
+}

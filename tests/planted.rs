@@ -100,10 +100,11 @@ fn planted(rng: &mut StdRng) -> Option<(String, f64)> {
     Some((toml, schedule.duration_s()))
 }
 
-/// Solve `count` planted instances; (instances, exact's durations over the planted ones).
-fn run(count: usize, seed: u64) -> (usize, Vec<f64>) {
+/// Solve `count` planted instances; (instances, exact's durations and its bounds over the
+/// planted durations).
+fn run(count: usize, seed: u64) -> (usize, Vec<f64>, Vec<f64>) {
     let mut rng = StdRng::seed_from_u64(seed);
-    let (mut done, mut ratios) = (0, Vec::new());
+    let (mut done, mut ratios, mut bounds) = (0, Vec::new(), Vec::new());
     while done < count {
         let Some((toml, planted_s)) = planted(&mut rng) else {
             continue;
@@ -120,17 +121,34 @@ fn run(count: usize, seed: u64) -> (usize, Vec<f64>) {
                 "{name}: {:.3e} mm\n{toml}",
                 v.max_error_mm
             );
+            // The planted schedule is a plan: every proven bound lies at or below it, and
+            // below the plan's own duration; optimal means the plan meets it.
+            if let Some(lb) = r.lower_bound_s {
+                assert!(
+                    lb <= planted_s + 1e-9 && lb <= r.duration_s() + 1e-9,
+                    "{name}: bound {lb} s above the planted {planted_s} s or the plan's {} s\n{toml}",
+                    r.duration_s()
+                );
+            }
+            if r.optimal {
+                assert!(
+                    r.duration_s() <= planted_s + 1e-9,
+                    "{name}: optimal but longer than planted\n{toml}"
+                );
+            }
             if name == "exact" {
+                assert!(r.lower_bound_s.is_some(), "exact proves a bound\n{toml}");
                 ratios.push(r.duration_s() / planted_s);
+                bounds.push(r.lower_bound_s.unwrap_or(0.0) / planted_s);
             }
         }
     }
-    (done, ratios)
+    (done, ratios, bounds)
 }
 
 #[test]
 fn planted_targets_are_reached_exactly() {
-    let (done, _) = run(12, 3);
+    let (done, _, _) = run(12, 3);
     assert_eq!(done, 12);
 }
 
@@ -141,12 +159,15 @@ fn planted_long() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(300);
-    let (done, mut ratios) = run(count, 11);
+    let (done, mut ratios, mut bounds) = run(count, 11);
     ratios.sort_by(f64::total_cmp);
+    bounds.sort_by(f64::total_cmp);
     let longer = ratios.iter().filter(|&&r| r > 1.0 + 1e-9).count();
     eprintln!(
-        "{done} planted instances: exact's duration / planted: median {:.3}, max {:.3}; longer than planted on {longer}",
+        "{done} planted instances: exact's duration / planted: median {:.3}, max {:.3}; longer than planted on {longer}; exact's bound / planted: median {:.3}, max {:.3}",
         ratios[ratios.len() / 2],
-        ratios[ratios.len() - 1]
+        ratios[ratios.len() - 1],
+        bounds[bounds.len() / 2],
+        bounds[bounds.len() - 1]
     );
 }

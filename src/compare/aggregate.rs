@@ -107,6 +107,14 @@ pub struct Aggregate {
     #[serde(serialize_with = "crate::export::finite_opt")]
     pub max_gap: Option<f64>,
     pub gap_runs: usize,
+    /// Over verified runs with a proven duration bound: (duration - bound) / duration.
+    #[serde(serialize_with = "crate::export::finite_opt")]
+    pub median_bound_gap: Option<f64>,
+    #[serde(serialize_with = "crate::export::finite_opt")]
+    pub max_bound_gap: Option<f64>,
+    pub bound_gap_runs: usize,
+    /// Runs proven optimal.
+    pub optimal: usize,
 }
 
 /// The `q`-quantile (0..=1) of `values` by linear interpolation between order statistics
@@ -138,6 +146,7 @@ pub fn aggregate_one(scope: &str, planner: &str, rows: &[&RunRow]) -> Aggregate 
         .collect();
     let errors: Vec<f64> = solved.iter().filter_map(|r| r.max_error_mm).collect();
     let gaps: Vec<f64> = rows.iter().filter_map(|r| r.gap).collect();
+    let bound_gaps: Vec<f64> = solved.iter().filter_map(|r| r.bound_gap).collect();
     let problems: HashSet<&str> = rows.iter().map(|r| r.problem.as_str()).collect();
     Aggregate {
         scope: scope.to_string(),
@@ -169,6 +178,10 @@ pub fn aggregate_one(scope: &str, planner: &str, rows: &[&RunRow]) -> Aggregate 
         median_gap: quantile(&gaps, 0.5),
         max_gap: gaps.iter().copied().reduce(f64::max),
         gap_runs: gaps.len(),
+        median_bound_gap: quantile(&bound_gaps, 0.5),
+        max_bound_gap: bound_gaps.iter().copied().reduce(f64::max),
+        bound_gap_runs: bound_gaps.len(),
+        optimal: solved.iter().filter(|r| r.optimal).count(),
     }
 }
 

@@ -50,11 +50,11 @@ fn mm(v: Option<f64>) -> String {
 fn table(out: &mut String, aggs: &[&Aggregate]) {
     let _ = writeln!(
         out,
-        "| planner | problems | runs | success | solved / approx. | infeas. | failed verif. | failed | timeout | not applicable | median time (ms) | p95 time (ms) | median steps | mean error (mm) | max error (mm) | median gap | max gap |"
+        "| planner | problems | runs | success | solved / approx. | infeas. | failed verif. | failed | timeout | not applicable | median time (ms) | p95 time (ms) | median steps | mean error (mm) | max error (mm) | median gap | max gap | median gap to bound | max gap to bound | optimal |"
     );
     let _ = writeln!(
         out,
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     for a in aggs {
         let mut failed = a.failed.to_string();
@@ -70,7 +70,7 @@ fn table(out: &mut String, aggs: &[&Aggregate]) {
         let _ =
             writeln!(
             out,
-            "| {} | {} | {} | {:.1}% | {} / {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {:.1}% | {} / {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             a.planner,
             a.problems,
             a.runs,
@@ -90,6 +90,10 @@ fn table(out: &mut String, aggs: &[&Aggregate]) {
             a.median_gap
                 .map_or("–".into(), |g| format!("{:.1}% ({})", 100.0 * g, a.gap_runs)),
             a.max_gap.map_or("–".into(), |g| format!("{:.1}%", 100.0 * g)),
+            a.median_bound_gap
+                .map_or("–".into(), |g| format!("{:.1}% ({})", 100.0 * g, a.bound_gap_runs)),
+            a.max_bound_gap.map_or("–".into(), |g| format!("{:.1}%", 100.0 * g)),
+            a.optimal,
         );
     }
 }
@@ -158,7 +162,9 @@ pub fn markdown(rows: &[RunRow], aggs: &[Aggregate], meta: &Meta) -> String {
          verification (timeouts count at the time waited); *steps*, *error*: over verified runs; \
          *gap*: (objective - best known) / best known over the verified runs of the problem's best \
          kind (duration when some run reached the targets exactly, else RMS error); the median \
-         gap is followed by the number of runs it is defined for.\n"
+         gap is followed by the number of runs it is defined for; *gap to bound*: (duration - \
+         lower bound) / duration over the verified runs whose planner proves a duration bound \
+         (of every plan at least as accurate); *optimal*: runs whose duration meets that bound.\n"
     );
     let scopes: Vec<&str> = {
         let mut s: Vec<&str> = Vec::new();

@@ -109,9 +109,13 @@ pub struct RunRow {
     pub objective: Option<f64>,
     /// `duration_s` or `rms_error_mm`.
     pub objective_kind: Option<String>,
+    /// The planner's lower bound on the duration of every plan as accurate (s).
     #[serde(serialize_with = "crate::export::finite_opt")]
-    pub lower_bound: Option<f64>,
-    /// Whether the planner claims its plan optimal.
+    pub lower_bound_s: Option<f64>,
+    /// (duration_s - lower_bound_s) / duration_s.
+    #[serde(serialize_with = "crate::export::finite_opt")]
+    pub bound_gap: Option<f64>,
+    /// Whether the planner proves its plan optimal.
     pub optimal: bool,
     /// Best objective of the same kind among verified runs on this problem (any planner).
     #[serde(serialize_with = "crate::export::finite_opt")]
@@ -147,7 +151,8 @@ impl RunRow {
             min_clearance_mm: None,
             objective: None,
             objective_kind: None,
-            lower_bound: None,
+            lower_bound_s: None,
+            bound_gap: None,
             optimal: false,
             best_objective: None,
             best_by: None,
@@ -209,7 +214,8 @@ impl RunRow {
             }
             .to_string()
         });
-        row.lower_bound = report.lower_bound;
+        row.lower_bound_s = report.lower_bound_s;
+        row.bound_gap = report.gap;
         row.optimal = report.optimal;
         row
     }

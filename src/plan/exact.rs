@@ -5,7 +5,7 @@
 use super::choices::{self, assignment_is_free, open_slots};
 use super::continuous::{self, Choice, Continuous, ContinuousFailure, EXACT_ERROR_SQ};
 use super::instance::Instance;
-use super::{Candidate, PlanError, Planner};
+use super::{bound, Candidate, PlanError, Planner};
 
 /// Settings of the exact planner.
 #[derive(Debug, Clone)]
@@ -53,9 +53,23 @@ pub fn all_choices(inst: &Instance, limit: usize) -> (Vec<Choice>, bool) {
     (out, whole)
 }
 
-/// The best choice and its solution, whether every solve was convex, and the runners-up.
-/// The last flag tells whether the budget cut the enumeration short.
-pub type Best = (Choice, Continuous, bool, Vec<(Choice, Continuous)>, bool);
+/// The best of a list of choices.
+pub struct Best {
+    pub choice: Choice,
+    pub solution: Continuous,
+    /// Whether every continuous solve was convex.
+    pub convex: bool,
+    /// The next best choices by time.
+    pub runners_up: Vec<(Choice, Continuous)>,
+    /// Whether the budget cut the enumeration short.
+    pub cut: bool,
+    /// The least squared error over the choices (zero when exact), when every choice's least
+    /// error was solved convexly.
+    pub error_bound: Option<f64>,
+    /// The least primitives of any plan as accurate as the best over the choices
+    /// ([`bound::least_step_bound`]), when the enumeration ran to its end and proved it.
+    pub step_bound: Option<usize>,
+}
 
 /// The best of `choices` by (least error, then least time); the flag tells whether every
 /// continuous solve was convex (so the best is a true optimum).
@@ -118,6 +132,18 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
     let mut time_reason: Option<String> = None;
     let mut time_trouble: Option<String> = None;
     let mut ranked: Vec<(Choice, Continuous)> = Vec::new();
+    // The choices that may reach the least error: only they can make a plan as accurate. A
+    // choice whose least error was linearised, or not solved, may be below its reported
+    // value: it stays in (its bound program decides).
+    let eligible: Vec<&Choice> = choices
+        .iter()
+        .zip(&errors)
+        .filter(|(_, e)| {
+            e.as_ref()
+                .is_none_or(|(e, state)| *e <= bound + tolerance || !state.is_convex())
+        })
+        .map(|(c, _)| c)
+        .collect();
     for (c, e) in choices.iter().zip(&errors) {
         let Some((e, state)) = e else { continue };
         if *e > bound + tolerance {
@@ -160,7 +186,23 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
     ranked.retain(|(c, _)| *c != choice);
     ranked.sort_by(|a, b| a.1.time_steps.total_cmp(&b.1.time_steps));
     ranked.truncate(keep);
-    Ok((choice, sol, convex, ranked, cut))
+    let cut = cut || inst.out_of_time();
+    let step_bound = if !cut {
+        bound::least_step_bound(inst, &eligible, sol.error_sq)
+            .ok()
+            .flatten()
+    } else {
+        None
+    };
+    Ok(Best {
+        choice,
+        solution: sol,
+        convex,
+        runners_up: ranked,
+        cut,
+        error_bound: (errors_convex && !cut && solver_trouble.is_none()).then_some(bound),
+        step_bound,
+    })
 }
 
 impl Planner for Exact {
@@ -186,7 +228,8 @@ impl Planner for Exact {
             ));
         }
         let (choices, whole) = all_choices(inst, self.max_choices);
-        let (choice, sol, convex, alternatives, cut) = best_of(inst, &choices, self.runners_up)?;
+        let best = best_of(inst, &choices, self.runners_up)?;
+        let (cut, convex) = (best.cut, best.convex);
         let mut notes = Vec::new();
         if cut {
             notes.push(
@@ -205,7 +248,7 @@ impl Planner for Exact {
                     .into(),
             );
         }
-        let optimal = whole && convex && !cut;
+        let exhaustive = whole && convex && !cut;
         let stop = if cut {
             super::Stop::Budget
         } else if !whole {
@@ -213,18 +256,15 @@ impl Planner for Exact {
         } else {
             super::Stop::Complete
         };
-        let lower_bound = optimal.then_some(if sol.error_sq > 0.0 {
-            sol.error_sq
-        } else {
-            sol.time_steps
-        });
+        // Bounds over a cut enumeration prove nothing.
         Ok(Candidate {
-            choice,
-            continuous: sol,
-            lower_bound,
-            optimal,
+            choice: best.choice,
+            continuous: best.solution,
+            step_bound: best.step_bound.filter(|_| whole),
+            error_bound: best.error_bound.filter(|_| whole),
+            exhaustive,
             notes,
-            alternatives,
+            alternatives: best.runners_up,
             stop,
         })
     }

@@ -94,8 +94,9 @@ impl Planner for Maneuver {
             return Ok(Candidate {
                 choice: base,
                 continuous: sol,
-                lower_bound: None,
-                optimal: false,
+                step_bound: None,
+                error_bound: None,
+                exhaustive: false,
                 notes: Vec::new(),
                 alternatives: Vec::new(),
                 stop: Default::default(),
@@ -206,8 +207,9 @@ impl Planner for Maneuver {
         Ok(Candidate {
             choice,
             continuous: sol,
-            lower_bound: None,
-            optimal: false,
+            step_bound: None,
+            error_bound: None,
+            exhaustive: false,
             notes,
             alternatives: Vec::new(),
             stop: Default::default(),

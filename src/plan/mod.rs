@@ -2,6 +2,7 @@
 //! differ only in how they make the discrete choices; they share the continuous solve, the
 //! paths and the step synthesis. Verification and reports are the [`crate::pipeline`]'s.
 
+pub mod bound;
 pub mod choices;
 pub mod continuous;
 pub mod exact;
@@ -27,11 +28,15 @@ use instance::Instance;
 pub struct Candidate {
     pub choice: Choice,
     pub continuous: Continuous,
-    /// A lower bound on the objective over all discrete choices, in the objective's unit
-    /// (steps for exact plans, squared error for approximate ones), when the planner has one.
-    pub lower_bound: Option<f64>,
-    /// Whether the candidate is optimal over all discrete choices (up to step rounding).
-    pub optimal: bool,
+    /// A lower bound on the primitives (pivot steps, tumbles and turns) of any plan at least as
+    /// accurate as this one, over all discrete choices ([`bound`]), when the planner has one.
+    pub step_bound: Option<usize>,
+    /// A lower bound on the squared pattern error (mm^2) of any plan over all discrete
+    /// choices, when the planner has one (zero when the targets are exactly reachable).
+    pub error_bound: Option<f64>,
+    /// Whether the search covered every discrete choice with convex solves, so that its least
+    /// error is the least of all choices.
+    pub exhaustive: bool,
     /// Notes for the report (budget cut, baseline shortfalls).
     pub notes: Vec<String>,
     /// Runners-up by the continuous model, also turned into whole steps; the best verified

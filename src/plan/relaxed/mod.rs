@@ -100,17 +100,16 @@ impl Planner for Relaxed {
         if open.is_empty() && !assign {
             // No discrete choice: the continuous solve is the whole plan.
             let choice = choices::choice(inst, &[], (0..n).collect());
-            let sol = continuous::solve(inst, &choice)?;
-            let lb = sol.convex.then_some(if sol.error_sq > 0.0 {
-                sol.error_sq
-            } else {
-                sol.time_steps
-            });
+            let (error_sq, state) = continuous::min_error(inst, &choice)?;
+            let exhaustive = state.is_convex();
+            let sol = continuous::min_time(inst, &choice, error_sq, state)?;
+            let step_bound = super::bound::step_bound(inst, &choice, sol.error_sq).ok();
             return Ok(Candidate {
                 choice,
                 continuous: sol,
-                lower_bound: lb,
-                optimal: lb.is_some(),
+                step_bound,
+                error_bound: exhaustive.then_some(error_sq),
+                exhaustive,
                 notes: Vec::new(),
                 alternatives: Vec::new(),
                 stop: Stop::Complete,
@@ -254,11 +253,13 @@ impl Planner for Relaxed {
             }
         }
         let exact = sol.error_sq == 0.0;
-        let lower_bound = match (equal_tumbles, exact) {
-            (false, _) => None,
-            (true, true) => time_bound,
-            (true, false) => Some(error_bound),
-        };
+        // The relaxation covers every choice: its least time (w |A| + |B|, in steps) rounded
+        // up bounds the primitives of every exact plan; its least error bounds every plan's.
+        let bounds_hold = equal_tumbles && stop == Stop::Complete;
+        let step_bound = time_bound
+            .filter(|_| bounds_hold && exact)
+            .map(|t| (t - 1e-6).ceil().max(0.0) as usize);
+        let error_bound = bounds_hold.then_some(error_bound);
         let mut notes = Vec::new();
         if stop == Stop::Budget {
             notes.push("the budget ran out before the search ended".into());
@@ -266,16 +267,16 @@ impl Planner for Relaxed {
         if !equal_tumbles {
             notes.push("inventory kinds differ in tumble length: the relaxation uses their mean, so it proves no bound".into());
         }
-        let optimal = lower_bound.is_some_and(|lb| {
-            let obj = if exact { sol.time_steps } else { sol.error_sq };
-            obj <= lb * (1.0 + 1e-6) + 1e-9
-        });
+        // The least error over all choices is proven when the plan meets the relaxation's.
+        let exhaustive =
+            error_bound.is_some_and(|lb| sol.error_sq <= lb * (1.0 + 1e-6) + EXACT_ERROR_SQ);
         let alternatives = runners_up(pool, &choice, &sol, self.runners_up);
         Ok(Candidate {
             choice,
             continuous: sol,
-            lower_bound,
-            optimal,
+            step_bound,
+            error_bound,
+            exhaustive,
             alternatives,
             notes,
             stop,
