@@ -5,7 +5,7 @@
 use crate::field;
 use crate::plan::instance::Instance;
 use crate::plan::{
-    build_plan, precheck, Candidate, Plan, PlanError, Planner, MAX_PLAN_ROBOT_STEPS,
+    build_plan, compact, precheck, Candidate, Plan, PlanError, Planner, MAX_PLAN_ROBOT_STEPS,
 };
 use crate::problem::{Problem, EXACT_TOLERANCE_MM};
 use crate::sim::Trajectory;
@@ -182,7 +182,7 @@ fn solve_with_room(
     };
     let mut best: Option<(usize, Report)> = None;
     for (k, option) in options.iter().enumerate() {
-        let r = whole_steps(problem, &inst, name, option, ms(&clock));
+        let r = whole_steps(problem, &inst, name, option, false, ms(&clock));
         let wins = best.as_ref().is_none_or(|(_, b)| {
             (rank(&r), r.objective.unwrap_or(f64::INFINITY))
                 < (rank(b), b.objective.unwrap_or(f64::INFINITY) - 1e-9)
@@ -192,6 +192,13 @@ fn solve_with_room(
         }
     }
     let (k, mut report) = best.expect("the planner's own choice");
+    // The winner, shortened where a shorter schedule with the same (A, B) verifies.
+    if report.status.verified() {
+        let shorter = whole_steps(problem, &inst, name, &options[k], true, ms(&clock));
+        if shorter.status == report.status && shorter.steps() < report.steps() {
+            report = shorter;
+        }
+    }
     if k > 0 {
         report.notes.push(format!(
             "runner-up {k} of {} in the continuous model made the best whole-step plan",
@@ -202,15 +209,51 @@ fn solve_with_room(
     report
 }
 
+/// Refits per plan step of the local search that shortens a plan ([`compact::shorten`]).
+const FITS_PER_STEP: usize = 3;
+
+/// Shorten a plan's schedule with the same (A, B) where a shorter one passes verification and
+/// the coils' limits (turns give way to aiming pivot steps, surplus tumbles and steps go).
+fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements) {
+    let single_mode = plan.schedule.steps.iter().all(|s| match s.primitive {
+        crate::motion::Primitive::Pivot { mode, .. } => mode == 0,
+        _ => true,
+    });
+    let rate = problem.limits.step_rate_hz;
+    if !single_mode || plan.schedule.len() > compact::MAX_PRIMITIVES || plan.schedule.is_empty() {
+        return;
+    }
+    let goal = compact::Goal {
+        a: plan.a,
+        b: plan.b,
+        heading_deg: plan.heading_deg,
+        sweep_min_deg: problem.limits.sweep_min_deg,
+        sweep_max_deg: problem.limits.sweep_max_deg,
+        step_s: 1.0 / rate,
+    };
+    let settings = field::FieldSettings::from_limits(&problem.limits);
+    let start = plan.start_state();
+    let mut accept = |s: &crate::motion::Schedule| {
+        let passed = verify::verify(&plan.robots, &start, &plan.targets, s, req)
+            .is_ok_and(|(v, _)| v.passed());
+        passed && field::coil_schedule(s, plan.heading_deg, &settings, &problem.coils).is_ok()
+    };
+    let fits = FITS_PER_STEP * plan.schedule.len();
+    if let Some(short) = compact::shorten(&goal, &plan.schedule, fits, &mut accept) {
+        plan.schedule = short;
+    }
+}
+
 /// Whole steps, verification and report for one candidate.
 fn whole_steps(
     problem: &Problem,
     inst: &Instance,
     name: &str,
     cand: &Candidate,
+    shorten_steps: bool,
     solve_ms: f64,
 ) -> Report {
-    let plan = match build_plan(inst, cand) {
+    let mut plan = match build_plan(inst, cand) {
         Ok(p) => p,
         Err(e) => return Report::failed(&problem.name, name, e, solve_ms),
     };
@@ -248,6 +291,9 @@ fn whole_steps(
             planned_error + EXACT_TOLERANCE_MM
         },
     };
+    if shorten_steps {
+        shorten(problem, &mut plan, &req);
+    }
     let (verification, trajectory) = match verify::verify(
         &plan.robots,
         &plan.start_state(),

@@ -4,6 +4,7 @@
 
 pub mod bound;
 pub mod choices;
+pub mod compact;
 pub mod continuous;
 pub mod exact;
 pub mod instance;

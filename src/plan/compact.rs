@@ -1,0 +1,516 @@
+//! Shorter whole-step schedules for a fixed pair of unit displacements (A, B).
+//!
+//! Where the robots end depends on the schedule only through `A` and `B` (MODEL.md), so any
+//! schedule with the same sums reaches the same targets. The heading is part of the state:
+//! from heading `psi`, a pivot step on end S (N) with sweep `theta` adds `+-(u(psi + theta) -
+//! u(psi)) / 2` to A and turns the heading by theta; a tumble of sense sigma adds
+//! `sigma u(psi)` to B and turns it by 180; a turn only turns it. Pivot steps before a tumble
+//! run can therefore aim it without a turn.
+//!
+//! A *shape* is the discrete part of a schedule: its sequence of primitives (ends, sweep
+//! signs, tumble senses). Its continuous part, one sweep magnitude in `[theta_min,
+//! theta_max]` per pivot step and one angle per turn, is fitted by nonlinear least squares on
+//! `|A(x) - A*|^2 + |B(x) - B*|^2` with argmin's L-BFGS (magnitudes through `mid + half sin
+//! z`, so the bounds hold), warm-started from the schedule it came from. [`shorten`] is a
+//! local search over shapes: it drops one turn, one tumble or one pivot step at a time (turns
+//! first) while the shorter shape still fits exactly and its schedule is accepted.
+
+use crate::geometry::Point;
+use crate::motion::{PivotEnd, Primitive, Schedule, TumbleSense};
+use argmin::core::{CostFunction, Error, Executor, Gradient, State};
+use argmin::solver::linesearch::condition::ArmijoCondition;
+use argmin::solver::linesearch::BacktrackingLineSearch;
+use argmin::solver::quasinewton::LBFGS;
+
+/// What a compact schedule must do and within which limits.
+#[derive(Debug, Clone, Copy)]
+pub struct Goal {
+    pub a: Point,
+    pub b: Point,
+    pub heading_deg: f64,
+    pub sweep_min_deg: f64,
+    pub sweep_max_deg: f64,
+    pub step_s: f64,
+}
+
+/// Residual (unit robot) below which a shape reaches (A*, B*): 1e-10 moves a 10 mm robot by
+/// 1e-9 mm.
+const RESIDUAL: f64 = 1e-10;
+/// L-BFGS iterations of a fit's first run, and the cost (half the squared residual) below
+/// which it goes on for up to [`MAX_ITERS`] more.
+const FIRST_ITERS: u64 = 30;
+const PROMISING_COST: f64 = 1e-6;
+/// Most L-BFGS iterations of a fit's second run.
+const MAX_ITERS: u64 = 150;
+/// Longest schedule [`shorten`] works on (its fits grow with the square of the length).
+pub const MAX_PRIMITIVES: usize = 120;
+
+/// One primitive of a shape with its variable, if any.
+#[derive(Debug, Clone, Copy)]
+enum Prim {
+    Pivot { end: f64, sign: f64 },
+    Tumble { sense: f64 },
+    Turn,
+}
+
+/// The least-squares problem of one shape.
+struct ShapeFit<'a> {
+    prims: &'a [Prim],
+    goal: &'a Goal,
+    mid: f64,
+    half: f64,
+    /// Evaluations left: a line search that stalls on rounding (or meets a non-finite
+    /// point) is stopped by an error, which ends the fit with its best point so far.
+    budget: std::cell::Cell<usize>,
+}
+
+/// Most cost and gradient evaluations of one fit.
+const MAX_EVALUATIONS: usize = 2_000;
+
+impl ShapeFit<'_> {
+    fn spend(&self, z: &[f64]) -> Result<(), Error> {
+        let left = self.budget.get();
+        if left == 0 || z.iter().any(|v| !v.is_finite()) {
+            return Err(Error::msg("evaluation budget spent or a non-finite point"));
+        }
+        self.budget.set(left - 1);
+        Ok(())
+    }
+}
+
+fn u(psi: f64) -> Point {
+    Point::new(psi.cos(), psi.sin())
+}
+
+fn du(psi: f64) -> Point {
+    Point::new(-psi.sin(), psi.cos())
+}
+
+impl ShapeFit<'_> {
+    /// Angle (rad) of each primitive's variable, and its derivative by z.
+    fn angle(&self, p: &Prim, z: f64) -> (f64, f64) {
+        match *p {
+            Prim::Pivot { sign, .. } => (
+                sign * (self.mid + self.half * z.sin()),
+                sign * self.half * z.cos(),
+            ),
+            Prim::Turn => (z, 1.0),
+            Prim::Tumble { .. } => (0.0, 0.0),
+        }
+    }
+
+    /// Headings before and after each primitive (rad).
+    fn headings(&self, z: &[f64]) -> Vec<f64> {
+        let mut psi = vec![self.goal.heading_deg.to_radians()];
+        let mut k = 0;
+        for p in self.prims {
+            let last = psi[psi.len() - 1];
+            let next = match p {
+                Prim::Tumble { .. } => last + std::f64::consts::PI,
+                _ => {
+                    let a = self.angle(p, z[k]).0;
+                    k += 1;
+                    last + a
+                }
+            };
+            psi.push(next);
+        }
+        psi
+    }
+
+    /// (A - A*, B - B*) and its Jacobian by the variables (4 rows).
+    fn residual(&self, z: &[f64]) -> ([f64; 4], Vec<[f64; 4]>) {
+        let psi = self.headings(z);
+        let (mut a, mut b) = (Point::zeros(), Point::zeros());
+        // d(sum)/d(psi_j) for each heading index j.
+        let mut d_psi = vec![[0.0; 4]; psi.len()];
+        for (j, p) in self.prims.iter().enumerate() {
+            match *p {
+                Prim::Pivot { end, .. } => {
+                    a += 0.5 * end * (u(psi[j + 1]) - u(psi[j]));
+                    let (g1, g0) = (0.5 * end * du(psi[j + 1]), -0.5 * end * du(psi[j]));
+                    d_psi[j + 1][0] += g1.x;
+                    d_psi[j + 1][1] += g1.y;
+                    d_psi[j][0] += g0.x;
+                    d_psi[j][1] += g0.y;
+                }
+                Prim::Tumble { sense } => {
+                    b += sense * u(psi[j]);
+                    let g = sense * du(psi[j]);
+                    d_psi[j][2] += g.x;
+                    d_psi[j][3] += g.y;
+                }
+                Prim::Turn => {}
+            }
+        }
+        let r = [
+            a.x - self.goal.a.x,
+            a.y - self.goal.a.y,
+            b.x - self.goal.b.x,
+            b.y - self.goal.b.y,
+        ];
+        // A variable at primitive j moves every heading after it: suffix sums.
+        let mut suffix = vec![[0.0; 4]; psi.len() + 1];
+        for j in (0..psi.len()).rev() {
+            for c in 0..4 {
+                suffix[j][c] = suffix[j + 1][c] + d_psi[j][c];
+            }
+        }
+        let mut jac = Vec::with_capacity(z.len());
+        let mut k = 0;
+        for (j, p) in self.prims.iter().enumerate() {
+            if matches!(p, Prim::Tumble { .. }) {
+                continue;
+            }
+            let dz = self.angle(p, z[k]).1;
+            k += 1;
+            let mut row = [0.0; 4];
+            for c in 0..4 {
+                row[c] = suffix[j + 1][c] * dz;
+            }
+            jac.push(row);
+        }
+        (r, jac)
+    }
+}
+
+impl CostFunction for ShapeFit<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, z: &Vec<f64>) -> Result<f64, Error> {
+        self.spend(z)?;
+        let (r, _) = self.residual(z);
+        Ok(0.5 * r.iter().map(|v| v * v).sum::<f64>())
+    }
+}
+
+impl Gradient for ShapeFit<'_> {
+    type Param = Vec<f64>;
+    type Gradient = Vec<f64>;
+    fn gradient(&self, z: &Vec<f64>) -> Result<Vec<f64>, Error> {
+        self.spend(z)?;
+        let (r, jac) = self.residual(z);
+        Ok(jac
+            .iter()
+            .map(|row| (0..4).map(|c| row[c] * r[c]).sum())
+            .collect())
+    }
+}
+
+/// The schedule of a solved shape.
+fn schedule_of(prims: &[Prim], z: &[f64], goal: &Goal) -> Schedule {
+    let (lo, hi) = (goal.sweep_min_deg, goal.sweep_max_deg);
+    let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+    let mut out = Schedule::new();
+    let mut k = 0;
+    for p in prims {
+        let prim = match *p {
+            Prim::Pivot { end, sign } => {
+                let sweep = sign * (mid + half * z[k].sin());
+                k += 1;
+                let end = if end > 0.0 { PivotEnd::S } else { PivotEnd::N };
+                Primitive::pivot(end, sweep.clamp(-hi, hi))
+            }
+            Prim::Tumble { sense } => Primitive::Tumble {
+                sense: if sense > 0.0 {
+                    TumbleSense::Forward
+                } else {
+                    TumbleSense::Backward
+                },
+            },
+            Prim::Turn => {
+                let a = crate::plan::synthesis::wrap_deg(z[k].to_degrees());
+                k += 1;
+                Primitive::Turn { angle_deg: a }
+            }
+        };
+        out.push(prim, goal.step_s);
+    }
+    out
+}
+
+/// A schedule as primitives of a shape and their variables (z), so it can be refitted.
+fn from_schedule(s: &Schedule, goal: &Goal) -> (Vec<Prim>, Vec<f64>) {
+    let (lo, hi) = (goal.sweep_min_deg, goal.sweep_max_deg);
+    let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+    let mut prims = Vec::with_capacity(s.len());
+    let mut z = Vec::new();
+    for step in &s.steps {
+        match step.primitive {
+            Primitive::Pivot { end, sweep_deg, .. } => {
+                prims.push(Prim::Pivot {
+                    end: if end == PivotEnd::S { 1.0 } else { -1.0 },
+                    sign: if sweep_deg < 0.0 { -1.0 } else { 1.0 },
+                });
+                let x = if half > 0.0 {
+                    ((sweep_deg.abs() - mid) / half).clamp(-1.0, 1.0)
+                } else {
+                    0.0
+                };
+                z.push(x.asin());
+            }
+            Primitive::Tumble { sense } => prims.push(Prim::Tumble {
+                sense: if sense == TumbleSense::Forward {
+                    1.0
+                } else {
+                    -1.0
+                },
+            }),
+            Primitive::Turn { angle_deg } => {
+                prims.push(Prim::Turn);
+                z.push(angle_deg.to_radians());
+            }
+        }
+    }
+    (prims, z)
+}
+
+/// A primitive with its variable (tumbles have none).
+type Item = (Prim, Option<f64>);
+
+fn items(prims: &[Prim], z: &[f64]) -> Vec<Item> {
+    let mut vars = z.iter();
+    prims
+        .iter()
+        .map(|p| match p {
+            Prim::Tumble { .. } => (*p, None),
+            _ => (*p, vars.next().copied()),
+        })
+        .collect()
+}
+
+fn unzip(items: Vec<Item>) -> (Vec<Prim>, Vec<f64>) {
+    let z = items.iter().filter_map(|i| i.1).collect();
+    (items.into_iter().map(|i| i.0).collect(), z)
+}
+
+/// Longest run of pivot steps moved in place of a turn.
+const MAX_MOVED_STEPS: usize = 6;
+
+/// Shapes one primitive shorter than `prims`, each with the variables that remain (a warm
+/// start): without one of its turns, without the last tumble of one of its runs, or without
+/// the last pivot step of one of its walks; then with a turn replaced by up to
+/// [`MAX_MOVED_STEPS`] pivot steps moved from the start or the end of a walk (as they were,
+/// or with ends or sweep signs swapped), so that they aim what follows.
+fn shorter(prims: &[Prim], z: &[f64]) -> Vec<(Vec<Prim>, Vec<f64>)> {
+    let all = items(prims, z);
+    let is_turn = |j: usize| matches!(prims[j], Prim::Turn);
+    let is_pivot = |j: usize| matches!(prims[j], Prim::Pivot { .. });
+    let mut cut = Vec::new();
+    for j in 0..prims.len() {
+        let last_of_block = j + 1 == prims.len()
+            || std::mem::discriminant(&prims[j]) != std::mem::discriminant(&prims[j + 1]);
+        if is_turn(j) || last_of_block {
+            cut.push(j);
+        }
+    }
+    // Turns first: they move no robot, so they are the first to go.
+    cut.sort_by_key(|&j| !is_turn(j));
+    let mut out: Vec<(Vec<Prim>, Vec<f64>)> = cut
+        .into_iter()
+        .map(|j| {
+            let mut v = all.clone();
+            v.remove(j);
+            unzip(v)
+        })
+        .collect();
+    // Walks: maximal runs of pivot steps [from, to).
+    let mut walks = Vec::new();
+    let mut j = 0;
+    while j < prims.len() {
+        if is_pivot(j) {
+            let from = j;
+            while j < prims.len() && is_pivot(j) {
+                j += 1;
+            }
+            walks.push((from, j));
+        } else {
+            j += 1;
+        }
+    }
+    for turn in (0..prims.len()).filter(|&j| is_turn(j)) {
+        for &(from, to) in &walks {
+            for len in 1..=(to - from).min(MAX_MOVED_STEPS) {
+                let mut segments = vec![(from, from + len)];
+                if len < to - from {
+                    segments.push((to - len, to));
+                }
+                // The moved steps as they were, or with their ends or sweep signs swapped
+                // (which side of the heading they move to and which way they turn it).
+                for (a, b) in segments {
+                    for (flip_end, flip_sign) in
+                        [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)]
+                    {
+                        let moved = all[a..b].iter().map(|&(p, z)| match p {
+                            Prim::Pivot { end, sign } => (
+                                Prim::Pivot {
+                                    end: end * flip_end,
+                                    sign: sign * flip_sign,
+                                },
+                                z,
+                            ),
+                            other => (other, z),
+                        });
+                        let mut v = Vec::with_capacity(all.len() - 1);
+                        for (k, item) in all.iter().enumerate() {
+                            if k == turn {
+                                v.extend(moved.clone());
+                            } else if !(a..b).contains(&k) {
+                                v.push(*item);
+                            }
+                        }
+                        out.push(unzip(v));
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Refit the variables of `prims` from `z0`; the variables if the residual vanishes.
+fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal) -> Option<Vec<f64>> {
+    let (lo, hi) = (
+        goal.sweep_min_deg.to_radians(),
+        goal.sweep_max_deg.to_radians(),
+    );
+    let problem = || ShapeFit {
+        prims,
+        goal,
+        mid: 0.5 * (lo + hi),
+        half: 0.5 * (hi - lo),
+        budget: std::cell::Cell::new(MAX_EVALUATIONS),
+    };
+    let small = |z: &[f64]| {
+        let (r, _) = problem().residual(z);
+        r.iter().map(|v| v * v).sum::<f64>().sqrt() < RESIDUAL
+    };
+    if z0.is_empty() {
+        return small(&z0).then_some(z0);
+    }
+    // A short first run: most shapes that do not fit stall far from zero within it.
+    let run = |z0: Vec<f64>, iters: u64| {
+        let line = BacktrackingLineSearch::new(ArmijoCondition::new(1e-4).ok()?)
+            .rho(0.5)
+            .ok()?;
+        let solver = LBFGS::new(line, 7)
+            .with_tolerance_grad(1e-16)
+            .ok()?
+            .with_tolerance_cost(0.0)
+            .ok()?;
+        Executor::new(problem(), solver)
+            .configure(|s| {
+                s.param(z0)
+                    .max_iters(iters)
+                    .target_cost(0.5 * (RESIDUAL * 0.1).powi(2))
+            })
+            .run()
+            .ok()
+    };
+    let first = run(z0, FIRST_ITERS)?;
+    if first.state().get_best_cost() > PROMISING_COST {
+        return None;
+    }
+    let z1 = first.state().get_best_param()?.clone();
+    if small(&z1) {
+        return Some(z1);
+    }
+    let res = run(z1, MAX_ITERS)?;
+    let z = res.state().get_best_param()?.clone();
+    small(&z).then_some(z)
+}
+
+/// Schedules that fit but are refused (each costs the caller a verification) before the
+/// search gives up.
+const MAX_REFUSED: usize = 4;
+
+/// Shorten `schedule` (which makes `goal`) one primitive at a time, while a shorter shape
+/// refits exactly and `accept` takes its schedule; at most `max_fits` refits and
+/// [`MAX_REFUSED`] refused schedules.
+pub fn shorten(
+    goal: &Goal,
+    schedule: &Schedule,
+    max_fits: usize,
+    accept: &mut dyn FnMut(&Schedule) -> bool,
+) -> Option<Schedule> {
+    if schedule.len() > MAX_PRIMITIVES {
+        return None;
+    }
+    let (mut prims, mut z) = from_schedule(schedule, goal);
+    let mut best = None;
+    let (mut fits, mut refused) = (0, 0);
+    'rounds: loop {
+        for (p, v) in shorter(&prims, &z) {
+            if fits >= max_fits || refused >= MAX_REFUSED {
+                break 'rounds;
+            }
+            fits += 1;
+            if let Some(v) = refit(&p, v, goal) {
+                let s = schedule_of(&p, &v, goal);
+                if accept(&s) {
+                    (prims, z) = (p, v);
+                    best = Some(s);
+                    continue 'rounds;
+                }
+                refused += 1;
+            }
+        }
+        break;
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::unit_motion;
+
+    fn replay(s: &Schedule, heading: f64) -> (Point, Point) {
+        let (mut a, mut b, mut h) = (Point::zeros(), Point::zeros(), heading);
+        for step in &s.steps {
+            let (da, db, next) = unit_motion(&step.primitive, h, 1.0);
+            a += da;
+            b += db;
+            h = next;
+        }
+        (a, b)
+    }
+
+    #[test]
+    fn turns_give_way_to_aiming_pivot_steps() {
+        // Turn, walk, turn, tumbles, turn, tumbles: the shape the step synthesis makes.
+        let mut s = Schedule::new();
+        s.push(Primitive::Turn { angle_deg: -17.6 }, 0.5);
+        s.push_walk(PivotEnd::S, 35.0, 8, 0.5);
+        s.push(Primitive::Turn { angle_deg: -52.0 }, 0.5);
+        for sense in [
+            TumbleSense::Backward,
+            TumbleSense::Forward,
+            TumbleSense::Backward,
+        ] {
+            s.push(Primitive::Tumble { sense }, 0.5);
+        }
+        s.push(Primitive::Turn { angle_deg: -47.0 }, 0.5);
+        for sense in [TumbleSense::Backward, TumbleSense::Forward] {
+            s.push(Primitive::Tumble { sense }, 0.5);
+        }
+        let (a, b) = replay(&s, 0.0);
+        let goal = Goal {
+            a,
+            b,
+            heading_deg: 0.0,
+            sweep_min_deg: 10.0,
+            sweep_max_deg: 40.0,
+            step_s: 0.5,
+        };
+        let short = shorten(&goal, &s, 100, &mut |_| true).expect("a shorter schedule");
+        assert!(short.len() < s.len(), "{} steps", short.len());
+        let (fa, fb) = replay(&short, 0.0);
+        assert!((fa - a).norm() < 1e-9 && (fb - b).norm() < 1e-9);
+        for step in &short.steps {
+            if let Primitive::Pivot { sweep_deg, .. } = step.primitive {
+                assert!((10.0 - 1e-9..=40.0 + 1e-9).contains(&sweep_deg.abs()));
+            }
+        }
+    }
+}
