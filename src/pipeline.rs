@@ -279,6 +279,7 @@ fn whole_steps(
         .fold(0.0, f64::max);
     let exact = cand.continuous.error_sq == 0.0;
     let req = Requirements {
+        formation_centre: inst.formation_centre,
         workspace: problem.workspace,
         obstacles: &problem.obstacles,
         limits: problem.limits,

@@ -41,6 +41,7 @@ pub enum ViolationKind {
     Distance,
     Workspace,
     Obstacle,
+    Formation,
 }
 
 impl ViolationKind {
@@ -54,6 +55,7 @@ impl ViolationKind {
             ViolationKind::Distance => "distance",
             ViolationKind::Workspace => "workspace",
             ViolationKind::Obstacle => "obstacle",
+            ViolationKind::Formation => "formation",
         }
     }
 }
@@ -89,6 +91,9 @@ pub enum Violation {
         obstacle: String,
         t_s: f64,
     },
+    /// The pattern formed (the robots' centroid after the last pivot step) outside the range
+    /// a final place gives it.
+    Formation { centre: Point },
 }
 
 impl Violation {
@@ -101,6 +106,7 @@ impl Violation {
             Violation::Distance { .. } => ViolationKind::Distance,
             Violation::Workspace { .. } => ViolationKind::Workspace,
             Violation::Obstacle { .. } => ViolationKind::Obstacle,
+            Violation::Formation { .. } => ViolationKind::Formation,
         }
     }
 }
@@ -149,6 +155,11 @@ impl std::fmt::Display for Violation {
                 f,
                 "robot '{robot}' touches obstacle '{obstacle}' at t = {t_s:.3} s"
             ),
+            Violation::Formation { centre } => write!(
+                f,
+                "the pattern is formed at ({:.4}, {:.4}), outside its centre range",
+                centre.x, centre.y
+            ),
         }
     }
 }
@@ -183,6 +194,30 @@ pub struct Requirements<'a> {
     pub error_tolerance_mm: f64,
     /// The region designed starts must lie in, and which robots' starts were designed.
     pub start_region: Option<(crate::problem::StartRegion, Vec<bool>)>,
+    /// With a final place: the range of the centre where pivot walking forms the pattern
+    /// (the robots' centroid after the last pivot step).
+    pub formation_centre: Option<crate::problem::Region2>,
+}
+
+/// The robots' centroid after the last pivot step of `schedule` (the start's if it has none).
+pub fn formation_centroid(
+    robots: &[Robot],
+    start: &SwarmState,
+    schedule: &Schedule,
+) -> Result<Point, SimError> {
+    let sim = Simulator::new(robots);
+    let mut state = start.clone();
+    let last = schedule
+        .steps
+        .iter()
+        .rposition(|s| matches!(s.primitive, Primitive::Pivot { .. }));
+    if let Some(last) = last {
+        for step in &schedule.steps[..=last] {
+            sim.apply(&mut state, &step.primitive)?;
+        }
+    }
+    let n = state.positions.len().max(1) as f64;
+    Ok(state.positions.iter().sum::<Point>() / n)
 }
 
 fn polygon_distance(a: &Polygon, b: &Polygon) -> f64 {
@@ -307,6 +342,13 @@ pub fn verify(
                     },
                 );
             }
+        }
+    }
+    if let Some(range) = req.formation_centre {
+        let c = formation_centroid(robots, start, schedule)?;
+        let within = |r: crate::problem::Interval, v: f64| v >= r.min - 1e-6 && v <= r.max + 1e-6;
+        if !(within(range.x, c.x) && within(range.y, c.y)) {
+            note(&mut violations, Violation::Formation { centre: c });
         }
     }
     // Samples kept for the trajectory: every `stride`-th of each step's (a power of two).

@@ -353,3 +353,49 @@ fn the_duration_bound_counts_the_whole_steps_of_the_displacement() {
         assert_eq!(r.optimal, r.duration_s() <= lb + 1e-9, "{name}");
     }
 }
+
+#[test]
+fn with_a_final_place_the_pattern_is_formed_inside_its_centre_range() {
+    // Pivot walking forms the pattern inside the centre range; tumbling carries it to the
+    // final place. Verification checks the robots' centroid after the last pivot step.
+    let toml = r#"
+format = 1
+[swarm]
+design = "secondary"
+count = 3
+[[swarm.inventory]]
+pivot_separation_mm = 3
+count = 2
+[[swarm.inventory]]
+pivot_separation_mm = 9
+count = 2
+[start_region]
+from_mm = [-50, -45]
+to_mm = [50, -45]
+[targets.pattern]
+shape = "triangle"
+radius_mm = 15
+centre_mm = { min = [-10, -8], max = [10, 4] }
+rotation_deg = 0
+[final_place]
+centre_mm = [25, 30]
+[limits]
+sweep_min_deg = 10
+sweep_max_deg = 40
+min_distance_mm = 11
+"#;
+    let problem = magswarm::input::parse_problem(Path::new("formed.toml"), toml).unwrap();
+    for name in ["relaxed", "exact"] {
+        let r = pipeline::solve(&problem, plan::planner(name).unwrap().as_ref());
+        assert_eq!(r.status, Status::Solved, "{name}: {:?}", r.reason);
+        let plan = r.plan.as_ref().unwrap();
+        let c =
+            magswarm::verify::formation_centroid(&plan.robots, &plan.start_state(), &plan.schedule)
+                .unwrap();
+        assert!(
+            (-10.0 - 1e-6..=10.0 + 1e-6).contains(&c.x)
+                && (-8.0 - 1e-6..=4.0 + 1e-6).contains(&c.y),
+            "{name}: formed at {c:?}"
+        );
+    }
+}

@@ -288,7 +288,12 @@ impl Model<'_> {
         prog.bound(v.c, inst.centre.x.min, inst.centre.x.max);
         prog.bound(v.c + 1, inst.centre.y.min, inst.centre.y.max);
         if let Some(fc) = inst.formation_centre {
-            // The formation (before the last tumble leg) centred within its box.
+            // Pivot walking forms the pattern and tumbling carries it: no tumble leg between
+            // the walks, so the pattern stands after the last walk, before the last tumble
+            // leg; its centre there within the box.
+            let (middle, _) = v.legs[2];
+            prog.eq(lin(&[(middle, 1.0)]), 0.0);
+            prog.eq(lin(&[(middle + 1, 1.0)]), 0.0);
             let t = self
                 .choice
                 .robots
