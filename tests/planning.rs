@@ -399,3 +399,43 @@ min_distance_mm = 11
         );
     }
 }
+
+#[test]
+fn coordinates_in_the_thousands_are_reached_within_the_tolerance_of_the_files_targets() {
+    // A 5000 mm workspace (the plausible maximum) with targets near (2400, 2400): the error is
+    // measured against the file's numbers, and the plan ends within 1e-6 mm of them.
+    let toml = r#"
+format = 1
+[workspace]
+width_mm = 5000
+height_mm = 5000
+[swarm]
+design = "secondary"
+[[swarm.robot]]
+name = "a"
+pivot_separation_mm = 3
+start_mm = [2390.0, 2385.0]
+[[swarm.robot]]
+name = "b"
+pivot_separation_mm = 9
+start_mm = [2430.0, 2385.0]
+[targets]
+points_mm = [[2403.0, 2410.123456789], [2465.0, 2410.123456789]]
+"#;
+    let problem = magswarm::input::parse_problem(Path::new("far.toml"), toml).unwrap();
+    let file = [
+        magswarm::geometry::Point::new(2403.0, 2410.123456789),
+        magswarm::geometry::Point::new(2465.0, 2410.123456789),
+    ];
+    for name in ["relaxed", "exact"] {
+        let r = pipeline::solve(&problem, plan::planner(name).unwrap().as_ref());
+        assert_eq!(r.status, Status::Solved, "{name}: {:?}", r.reason);
+        let plan = r.plan.as_ref().unwrap();
+        let v = r.verification.as_ref().unwrap();
+        for (i, q) in file.iter().enumerate() {
+            let off = (plan.targets[i] - q).norm();
+            assert!(off < 1e-12, "{name}: target {off:e} mm from the file's");
+            assert!((v.finals[i] - q).norm() < 1e-6, "{name}: {:?}", v.finals[i]);
+        }
+    }
+}
