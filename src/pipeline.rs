@@ -180,25 +180,42 @@ fn solve_with_room(
         Status::FailedVerification => 2,
         _ => 3,
     };
-    let mut best: Option<(usize, Report)> = None;
-    for (k, option) in options.iter().enumerate() {
-        let r = whole_steps(problem, &inst, name, option, false, ms(&clock));
-        let wins = best.as_ref().is_none_or(|(_, b)| {
-            (rank(&r), r.objective.unwrap_or(f64::INFINITY))
-                < (rank(b), b.objective.unwrap_or(f64::INFINITY) - 1e-9)
-        });
-        if wins {
-            best = Some((k, r));
+    let key = |r: &Report| (rank(r), r.objective.unwrap_or(f64::INFINITY));
+    let mut reports: Vec<(usize, Report)> = options
+        .iter()
+        .enumerate()
+        .map(|(k, option)| {
+            (
+                k,
+                whole_steps(problem, &inst, name, option, false, ms(&clock)),
+            )
+        })
+        .collect();
+    // Best first; ties keep the planner's order.
+    reports.sort_by(|a, b| {
+        key(&a.1)
+            .partial_cmp(&key(&b.1))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    // The best few, shortened where a shorter schedule with the same (A, B) verifies.
+    for (k, report) in reports.iter_mut().take(planner.shortened()) {
+        if report.status.verified() {
+            let shorter = whole_steps(problem, &inst, name, &options[*k], true, ms(&clock));
+            if shorter.status == report.status && shorter.steps() < report.steps() {
+                *report = shorter;
+            }
         }
     }
-    let (k, mut report) = best.expect("the planner's own choice");
-    // The winner, shortened where a shorter schedule with the same (A, B) verifies.
-    if report.status.verified() {
-        let shorter = whole_steps(problem, &inst, name, &options[k], true, ms(&clock));
-        if shorter.status == report.status && shorter.steps() < report.steps() {
-            report = shorter;
-        }
-    }
+    let (k, mut report) = reports
+        .into_iter()
+        .reduce(|a, b| {
+            if key(&b.1) < (key(&a.1).0, key(&a.1).1 - 1e-9) {
+                b
+            } else {
+                a
+            }
+        })
+        .expect("the planner's own choice");
     if k > 0 {
         report.notes.push(format!(
             "runner-up {k} of {} in the continuous model made the best whole-step plan",
@@ -241,6 +258,19 @@ fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements) {
     let fits = FITS_PER_STEP * plan.schedule.len();
     if let Some(short) = compact::shorten(&goal, &plan.schedule, fits, &mut accept) {
         plan.schedule = short;
+        // The walk's waypoints in A space: A at the end of each run of pivot steps.
+        let mut unit = crate::sim::UnitState::new(plan.heading_deg);
+        let mut ways = Vec::new();
+        let steps = &plan.schedule.steps;
+        for (k, step) in steps.iter().enumerate() {
+            unit = unit.after(&step.primitive);
+            let pivot =
+                |j: usize| matches!(steps[j].primitive, crate::motion::Primitive::Pivot { .. });
+            if pivot(k) && (k + 1 == steps.len() || !pivot(k + 1)) {
+                ways.push(unit.a);
+            }
+        }
+        plan.a_waypoints = ways;
     }
 }
 

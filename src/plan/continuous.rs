@@ -170,6 +170,9 @@ fn lin(terms: &[(usize, f64)]) -> Linear {
 struct Model<'a> {
     inst: &'a Instance,
     choice: &'a Choice,
+    /// No tumble leg before the first walk (with a final place, so that the pattern cannot
+    /// stand at the starts outside its centre range and be tumbled away from there).
+    walk_first: bool,
 }
 
 impl Model<'_> {
@@ -291,9 +294,11 @@ impl Model<'_> {
             // Pivot walking forms the pattern and tumbling carries it: no tumble leg between
             // the walks, so the pattern stands after the last walk, before the last tumble
             // leg; its centre there within the box.
-            let (middle, _) = v.legs[2];
-            prog.eq(lin(&[(middle, 1.0)]), 0.0);
-            prog.eq(lin(&[(middle + 1, 1.0)]), 0.0);
+            let first = if self.walk_first { 0 } else { 2 };
+            for &(carry, _) in &v.legs[first..=2] {
+                prog.eq(lin(&[(carry, 1.0)]), 0.0);
+                prog.eq(lin(&[(carry + 1, 1.0)]), 0.0);
+            }
             let t = self
                 .choice
                 .robots
@@ -586,8 +591,12 @@ pub fn min_error(
     if inst.slots.iter().all(|s| s.start.is_none()) {
         return Ok((0.0, Linearisation::default()));
     }
-    let (first, state) =
-        Model { inst, choice }.solve_stage(Stage::Error, Linearisation::default())?;
+    let (first, state) = Model {
+        inst,
+        choice,
+        walk_first: false,
+    }
+    .solve_stage(Stage::Error, Linearisation::default())?;
     // The interior-point solve can stop short of an exact solution; where exactness is a
     // linear question, decide it.
     let stopped_short = first.error_sq <= STOPPED_SHORT_ERROR_SQ
@@ -639,7 +648,25 @@ pub fn min_time(
     error_sq: f64,
     state: Linearisation,
 ) -> Result<Continuous, ContinuousFailure> {
-    let (mut out, _) = Model { inst, choice }.solve_stage(Stage::Time { error_sq }, state)?;
+    let model = |walk_first| Model {
+        inst,
+        choice,
+        walk_first,
+    };
+    let (mut out, _) = model(false).solve_stage(Stage::Time { error_sq }, state.clone())?;
+    // Without a walk the pattern stands at the starts: there it must be inside its centre
+    // range too, so plan again with the walk first.
+    if let Some(fc) = inst.formation_centre {
+        let n = out.starts.len().max(1) as f64;
+        let at_start = out.starts.iter().sum::<Point>() / n;
+        let inside = fc.x.min - 1e-6 <= at_start.x
+            && at_start.x <= fc.x.max + 1e-6
+            && fc.y.min - 1e-6 <= at_start.y
+            && at_start.y <= fc.y.max + 1e-6;
+        if out.a().norm() < 1e-9 && !inside {
+            (out, _) = model(true).solve_stage(Stage::Time { error_sq }, state)?;
+        }
+    }
     if error_sq <= EXACT_ERROR_SQ {
         polish(inst, choice, &mut out);
         out.errors.iter_mut().for_each(|e| *e = Point::zeros());

@@ -214,6 +214,11 @@ impl Planner for Exact {
         super::ignores_obstacles(problem)
     }
 
+    /// Every runner-up: shortening can reorder them.
+    fn shortened(&self) -> usize {
+        1 + self.runners_up
+    }
+
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
         if inst.n() > self.max_robots {
             return Err(PlanError::TooLarge(format!(

@@ -89,6 +89,12 @@ pub trait Planner: Sync {
     fn not_applicable(&self, _problem: &crate::problem::Problem) -> Option<String> {
         None
     }
+
+    /// How many of the best verified whole-step plans (the choice and its runners-up) the
+    /// pipeline tries to shorten before it picks one; default 1, the best.
+    fn shortened(&self) -> usize {
+        1
+    }
 }
 
 /// Most robot-steps (robots x primitives) of a plan that is verified and exported; larger plans
