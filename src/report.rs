@@ -90,25 +90,33 @@ fn runs(prims: &[Primitive]) -> Vec<String> {
     while i < prims.len() {
         match prims[i] {
             Primitive::Pivot { end, sweep_deg, .. } => {
+                // A walk: ends and sweep signs alternate (magnitudes may differ).
                 let mut j = i + 1;
-                while j < prims.len() {
-                    match prims[j] {
-                        Primitive::Pivot { sweep_deg: s, .. }
-                            if (s + if (j - i) % 2 == 1 {
-                                sweep_deg
-                            } else {
-                                -sweep_deg
-                            })
-                            .abs()
-                                < 1e-9 =>
-                        {
-                            j += 1
-                        }
-                        _ => break,
+                let (mut lo, mut hi) = (sweep_deg.abs(), sweep_deg.abs());
+                while let Some(Primitive::Pivot {
+                    end: e,
+                    sweep_deg: s,
+                    ..
+                }) = prims.get(j)
+                {
+                    let (prev_end, prev_sweep) = match prims[j - 1] {
+                        Primitive::Pivot { end, sweep_deg, .. } => (end, sweep_deg),
+                        _ => unreachable!("a walk holds pivot steps only"),
+                    };
+                    if *e == prev_end || s.signum() == prev_sweep.signum() {
+                        break;
                     }
+                    lo = lo.min(s.abs());
+                    hi = hi.max(s.abs());
+                    j += 1;
                 }
+                let sweeps = if hi - lo > 1e-9 {
+                    format!(", sweeps {lo:.3} to {hi:.3} deg")
+                } else {
+                    String::new()
+                };
                 out.push(format!(
-                    "walk {} steps from P({end:?}, {sweep_deg:+.6} deg)",
+                    "walk {} steps from P({end:?}, {sweep_deg:+.6} deg){sweeps}",
                     j - i
                 ));
                 i = j;
