@@ -174,13 +174,6 @@ fn solve_with_room(
             ..cand.clone()
         });
     }
-    let rank = |r: &Report| match r.status {
-        Status::Solved => 0,
-        Status::Approximate => 1,
-        Status::FailedVerification => 2,
-        _ => 3,
-    };
-    let key = |r: &Report| (rank(r), r.objective.unwrap_or(f64::INFINITY));
     let mut reports: Vec<(usize, Report)> = options
         .iter()
         .enumerate()
@@ -191,12 +184,17 @@ fn solve_with_room(
             )
         })
         .collect();
-    // Best first; ties keep the planner's order.
-    reports.sort_by(|a, b| {
-        key(&a.1)
-            .partial_cmp(&key(&b.1))
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
+    // Best first (a selection: `better` has a tolerance, so it is no total order); ties keep
+    // the planner's order.
+    for i in 0..reports.len() {
+        let mut best = i;
+        for j in i + 1..reports.len() {
+            if better(&reports[j].1, &reports[best].1) {
+                best = j;
+            }
+        }
+        reports[i..=best].rotate_right(1);
+    }
     // The best few, shortened where a shorter schedule with the same (A, B) verifies.
     for (k, report) in reports.iter_mut().take(planner.shortened()) {
         if report.status.verified() {
@@ -208,13 +206,7 @@ fn solve_with_room(
     }
     let (k, mut report) = reports
         .into_iter()
-        .reduce(|a, b| {
-            if key(&b.1) < (key(&a.1).0, key(&a.1).1 - 1e-9) {
-                b
-            } else {
-                a
-            }
-        })
+        .reduce(|a, b| if better(&b.1, &a.1) { b } else { a })
         .expect("the planner's own choice");
     if k > 0 {
         report.notes.push(format!(
@@ -226,12 +218,41 @@ fn solve_with_room(
     report
 }
 
+/// Whether report `a` is better than `b`: verified before failed, exact before approximate;
+/// then less error (beyond a relative 1e-6, the solver's accuracy) for approximate plans;
+/// then a shorter duration.
+fn better(a: &Report, b: &Report) -> bool {
+    let rank = |r: &Report| match r.status {
+        Status::Solved => 0,
+        Status::Approximate => 1,
+        Status::FailedVerification => 2,
+        _ => 3,
+    };
+    if rank(a) != rank(b) {
+        return rank(a) < rank(b);
+    }
+    if a.status == Status::Approximate {
+        let (ea, eb) = (
+            a.objective.unwrap_or(f64::INFINITY),
+            b.objective.unwrap_or(f64::INFINITY),
+        );
+        let tol = 1e-6 * eb.abs() + 1e-9;
+        if ea < eb - tol {
+            return true;
+        }
+        if ea > eb + tol {
+            return false;
+        }
+    }
+    a.duration_s() < b.duration_s() - 1e-9
+}
+
 /// Refits per plan step of the local search that shortens a plan ([`compact::shorten`]).
 const FITS_PER_STEP: usize = 3;
 
 /// Shorten a plan's schedule with the same (A, B) where a shorter one passes verification and
 /// the coils' limits (turns give way to aiming pivot steps, surplus tumbles and steps go).
-fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements) {
+fn shorten(problem: &Problem, inst: &Instance, plan: &mut Plan, req: &Requirements) {
     let single_mode = plan.schedule.steps.iter().all(|s| match s.primitive {
         crate::motion::Primitive::Pivot { mode, .. } => mode == 0,
         _ => true,
@@ -240,6 +261,18 @@ fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements) {
     if !single_mode || plan.schedule.len() > compact::MAX_PRIMITIVES || plan.schedule.is_empty() {
         return;
     }
+    let starts = plan.starts.clone();
+    let seps: Vec<f64> = plan.robots.iter().map(|r| r.primary_separation()).collect();
+    let tumbles: Vec<f64> = plan.robots.iter().map(|r| r.tumble_length).collect();
+    let ws = problem.workspace;
+    let half = plan
+        .robots
+        .iter()
+        .map(|r| {
+            let m = inst.margin(r);
+            crate::geometry::Point::new(ws.width / 2.0 - m, ws.height / 2.0 - m)
+        })
+        .collect();
     let goal = compact::Goal {
         a: plan.a,
         b: plan.b,
@@ -247,6 +280,14 @@ fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements) {
         sweep_min_deg: problem.limits.sweep_min_deg,
         sweep_max_deg: problem.limits.sweep_max_deg,
         step_s: 1.0 / rate,
+        room: Some(compact::Room {
+            starts: &starts,
+            seps: &seps,
+            tumbles: &tumbles,
+            min_distance_mm: problem.limits.min_distance_mm,
+            zigzag: inst.zigzag(),
+            half,
+        }),
     };
     let settings = field::FieldSettings::from_limits(&problem.limits);
     let start = plan.start_state();
@@ -323,7 +364,7 @@ fn whole_steps(
         },
     };
     if shorten_steps {
-        shorten(problem, &mut plan, &req);
+        shorten(problem, inst, &mut plan, &req);
     }
     let (verification, trajectory) = match verify::verify(
         &plan.robots,

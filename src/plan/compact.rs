@@ -23,15 +23,38 @@ use argmin::solver::linesearch::BacktrackingLineSearch;
 use argmin::solver::quasinewton::LBFGS;
 
 /// What a compact schedule must do and within which limits.
-#[derive(Debug, Clone, Copy)]
-pub struct Goal {
+#[derive(Debug, Clone)]
+pub struct Goal<'a> {
     pub a: Point,
     pub b: Point,
     pub heading_deg: f64,
     pub sweep_min_deg: f64,
     pub sweep_max_deg: f64,
     pub step_s: f64,
+    /// The robots, to keep apart and inside the walls at every primitive's end (penalised in
+    /// the fit); none: only (A, B) is fitted.
+    pub room: Option<Room<'a>>,
 }
+
+/// Where the robots are and what they must keep: robot i is at `starts[i] + seps[i] A +
+/// tumbles[i] B`.
+#[derive(Debug, Clone)]
+pub struct Room<'a> {
+    pub starts: &'a [Point],
+    pub seps: &'a [f64],
+    pub tumbles: &'a [f64],
+    /// Centre distance each pair of robots keeps, mm (a pair also keeps the zigzag its
+    /// separations' difference adds within a walk).
+    pub min_distance_mm: f64,
+    /// How far a unit robot strays from a walk's chord ([`super::instance::Instance::zigzag`]).
+    pub zigzag: f64,
+    /// Largest |x| and |y| of each robot's centre: the workspace shrunk by its margin.
+    pub half: Vec<Point>,
+}
+
+/// Room (mm) the fit keeps beyond each distance and wall limit, for verification's samples
+/// within a step.
+const ROOM_SLACK_MM: f64 = 0.01;
 
 /// Residual (unit robot) below which a shape reaches (A*, B*): 1e-10 moves a 10 mm robot by
 /// 1e-9 mm.
@@ -44,6 +67,9 @@ const PROMISING_COST: f64 = 1e-6;
 const MAX_ITERS: u64 = 150;
 /// Longest schedule [`shorten`] works on (its fits grow with the square of the length).
 pub const MAX_PRIMITIVES: usize = 120;
+/// Largest robots x primitives [`shorten`] works on with a [`Room`] (each evaluation checks
+/// every pair of robots at every primitive's end).
+pub const MAX_ROOM_WORK: usize = 2_000;
 
 /// One primitive of a shape with its variable, if any.
 #[derive(Debug, Clone, Copy)]
@@ -56,7 +82,7 @@ enum Prim {
 /// The least-squares problem of one shape.
 struct ShapeFit<'a> {
     prims: &'a [Prim],
-    goal: &'a Goal,
+    goal: &'a Goal<'a>,
     mid: f64,
     half: f64,
     /// Evaluations left: a line search that stalls on rounding (or meets a non-finite
@@ -65,7 +91,7 @@ struct ShapeFit<'a> {
 }
 
 /// Most cost and gradient evaluations of one fit.
-const MAX_EVALUATIONS: usize = 2_000;
+const MAX_EVALUATIONS: usize = 600;
 
 impl ShapeFit<'_> {
     fn spend(&self, z: &[f64]) -> Result<(), Error> {
@@ -174,13 +200,152 @@ impl ShapeFit<'_> {
     }
 }
 
+impl ShapeFit<'_> {
+    /// Half the squared residual of (A, B), plus half the squared shortfalls of the robots'
+    /// distances and wall margins at every primitive's end (with a [`Room`]); and its
+    /// gradient.
+    fn evaluate(&self, z: &[f64]) -> (f64, Vec<f64>) {
+        // Stations after each primitive: (A_k, B_k), and prefix sums of the heading
+        // derivatives: dS_k / dz_v = dtheta_v (P1[k + 1] - P1[q] + P0[k + 1] - P0[q + 1]) for
+        // the variable v of primitive q <= k (P1: a pivot's end heading; P0: its start heading
+        // and a tumble's). One sine and cosine per heading.
+        let psi = self.headings(z);
+        let cs: Vec<(f64, f64)> = psi.iter().map(|p| (p.cos(), p.sin())).collect();
+        let u = |j: usize| Point::new(cs[j].0, cs[j].1);
+        let du = |j: usize| Point::new(-cs[j].1, cs[j].0);
+        let steps = self.prims.len();
+        let (mut a, mut b) = (Point::zeros(), Point::zeros());
+        let mut stations = Vec::with_capacity(steps);
+        let mut p1 = vec![[0.0; 4]; steps + 1];
+        let mut p0 = vec![[0.0; 4]; steps + 1];
+        for (j, p) in self.prims.iter().enumerate() {
+            let (mut g1, mut g0) = ([0.0; 4], [0.0; 4]);
+            match *p {
+                Prim::Pivot { end, .. } => {
+                    a += 0.5 * end * (u(j + 1) - u(j));
+                    let (d1, d0) = (0.5 * end * du(j + 1), -0.5 * end * du(j));
+                    g1 = [d1.x, d1.y, 0.0, 0.0];
+                    g0 = [d0.x, d0.y, 0.0, 0.0];
+                }
+                Prim::Tumble { sense } => {
+                    b += sense * u(j);
+                    let d = sense * du(j);
+                    g0 = [0.0, 0.0, d.x, d.y];
+                }
+                Prim::Turn => {}
+            }
+            for c in 0..4 {
+                p1[j + 1][c] = p1[j][c] + g1[c];
+                p0[j + 1][c] = p0[j][c] + g0[c];
+            }
+            stations.push((a, b));
+        }
+        // Variables: (primitive index, dtheta/dz).
+        let vars: Vec<(usize, f64)> = {
+            let mut k = 0;
+            let mut out = Vec::with_capacity(z.len());
+            for (q, p) in self.prims.iter().enumerate() {
+                if !matches!(p, Prim::Tumble { .. }) {
+                    out.push((q, self.angle(p, z[k]).1));
+                    k += 1;
+                }
+            }
+            out
+        };
+        let q_of = |q: usize| [0, 1, 2, 3].map(|c| p1[q][c] + p0[q + 1][c]);
+        // (A, B) against the goal: the last station.
+        let r = [
+            a.x - self.goal.a.x,
+            a.y - self.goal.a.y,
+            b.x - self.goal.b.x,
+            b.y - self.goal.b.y,
+        ];
+        let mut cost = 0.5 * r.iter().map(|v| v * v).sum::<f64>();
+        let last = [0, 1, 2, 3].map(|c| p1[steps][c] + p0[steps][c]);
+        let mut grad: Vec<f64> = vars
+            .iter()
+            .map(|&(q, dz)| {
+                let qv = q_of(q);
+                dz * (0..4).map(|c| r[c] * (last[c] - qv[c])).sum::<f64>()
+            })
+            .collect();
+        let Some(room) = &self.goal.room else {
+            return (cost, grad);
+        };
+        let n = room.starts.len();
+        // dS_k/dz_v = dtheta_v (K_k - Q_v) with K_k = P1[k + 1] + P0[k + 1] and Q_v = P1[q] +
+        // P0[q + 1]: a shortfall `gap` along `dir` . (sa A + tb B) at station k adds
+        // -gap dtheta_v dir . (sa, tb)(K_k - Q_v) to the gradient of every v with q <= k.
+        // Per station, the weights w = gap (sa dir, tb dir) and w . K_k are summed; suffix sums
+        // over stations then give each variable its share.
+        let mut weight = vec![[0.0; 4]; steps];
+        let mut weighted_k = vec![0.0; steps];
+        let mut penalise = |k: usize, gap: f64, dir: Point, sa: f64, tb: f64| {
+            cost += 0.5 * gap * gap;
+            let w = [
+                gap * sa * dir.x,
+                gap * sa * dir.y,
+                gap * tb * dir.x,
+                gap * tb * dir.y,
+            ];
+            for c in 0..4 {
+                weight[k][c] += w[c];
+                weighted_k[k] += w[c] * (p1[k + 1][c] + p0[k + 1][c]);
+            }
+        };
+        for (k, &(a, b)) in stations.iter().enumerate() {
+            let at = |i: usize| room.starts[i] + room.seps[i] * a + room.tumbles[i] * b;
+            for i in 0..n {
+                let p = at(i);
+                for (axis, dir) in [(0, Point::new(1.0, 0.0)), (1, Point::new(0.0, 1.0))] {
+                    let (x, h) = (p[axis], room.half[i][axis] - ROOM_SLACK_MM);
+                    if x.abs() > h {
+                        let sign = x.signum();
+                        // Shortfall h - |x| < 0 as a gap: gap = |x| - h, along -sign dir.
+                        penalise(k, x.abs() - h, -sign * dir, room.seps[i], room.tumbles[i]);
+                    }
+                }
+                for j in i + 1..n {
+                    let (ds, dt) = (
+                        room.seps[i] - room.seps[j],
+                        room.tumbles[i] - room.tumbles[j],
+                    );
+                    if ds.abs() < 1e-12 && dt.abs() < 1e-12 {
+                        continue;
+                    }
+                    let d = at(i) - at(j);
+                    let need = room.min_distance_mm + ds.abs() * room.zigzag + ROOM_SLACK_MM;
+                    let len = d.norm();
+                    if len < need && len > 1e-12 {
+                        penalise(k, need - len, d / len, ds, dt);
+                    }
+                }
+            }
+        }
+        // Suffix sums over stations k >= q.
+        let mut suffix_w = vec![[0.0; 4]; steps + 1];
+        let mut suffix_k = vec![0.0; steps + 1];
+        for k in (0..steps).rev() {
+            for c in 0..4 {
+                suffix_w[k][c] = suffix_w[k + 1][c] + weight[k][c];
+            }
+            suffix_k[k] = suffix_k[k + 1] + weighted_k[k];
+        }
+        for (v, &(q, dz)) in vars.iter().enumerate() {
+            let qv = q_of(q);
+            let wq: f64 = (0..4).map(|c| suffix_w[q][c] * qv[c]).sum();
+            grad[v] -= dz * (suffix_k[q] - wq);
+        }
+        (cost, grad)
+    }
+}
+
 impl CostFunction for ShapeFit<'_> {
     type Param = Vec<f64>;
     type Output = f64;
     fn cost(&self, z: &Vec<f64>) -> Result<f64, Error> {
         self.spend(z)?;
-        let (r, _) = self.residual(z);
-        Ok(0.5 * r.iter().map(|v| v * v).sum::<f64>())
+        Ok(self.evaluate(z).0)
     }
 }
 
@@ -189,11 +354,7 @@ impl Gradient for ShapeFit<'_> {
     type Gradient = Vec<f64>;
     fn gradient(&self, z: &Vec<f64>) -> Result<Vec<f64>, Error> {
         self.spend(z)?;
-        let (r, jac) = self.residual(z);
-        Ok(jac
-            .iter()
-            .map(|row| (0..4).map(|c| row[c] * r[c]).sum())
-            .collect())
+        Ok(self.evaluate(z).1)
     }
 }
 
@@ -502,6 +663,7 @@ mod tests {
             sweep_min_deg: 10.0,
             sweep_max_deg: 40.0,
             step_s: 0.5,
+            room: None,
         };
         let short = shorten(&goal, &s, 100, &mut |_| true).expect("a shorter schedule");
         assert!(short.len() < s.len(), "{} steps", short.len());
@@ -511,6 +673,86 @@ mod tests {
             if let Primitive::Pivot { sweep_deg, .. } = step.primitive {
                 assert!((10.0 - 1e-9..=40.0 + 1e-9).contains(&sweep_deg.abs()));
             }
+        }
+    }
+
+    #[test]
+    fn the_gradient_matches_finite_differences_with_robots_to_keep_apart() {
+        let mut s = Schedule::new();
+        s.push(Primitive::Turn { angle_deg: 30.0 }, 0.5);
+        s.push_walk(PivotEnd::S, 25.0, 5, 0.5);
+        s.push(
+            Primitive::Tumble {
+                sense: TumbleSense::Forward,
+            },
+            0.5,
+        );
+        s.push_walk(PivotEnd::N, -30.0, 3, 0.5);
+        let starts = [
+            Point::new(0.0, 0.0),
+            Point::new(6.0, 1.0),
+            Point::new(50.0, 0.0),
+        ];
+        let (seps, tumbles) = ([3.0, 9.0, 5.0], [10.0, 10.0, 8.0]);
+        let goal = Goal {
+            a: Point::new(1.0, 2.0),
+            b: Point::new(0.5, -0.5),
+            heading_deg: 10.0,
+            sweep_min_deg: 10.0,
+            sweep_max_deg: 40.0,
+            step_s: 0.5,
+            // Close pairs and a wall near the third robot: penalties are active.
+            room: Some(Room {
+                starts: &starts,
+                seps: &seps,
+                tumbles: &tumbles,
+                min_distance_mm: 12.0,
+                zigzag: 0.03,
+                half: vec![
+                    Point::new(55.0, 55.0),
+                    Point::new(55.0, 55.0),
+                    Point::new(52.0, 52.0),
+                ],
+            }),
+        };
+        let (prims, z) = from_schedule(&s, &goal);
+        let fit = ShapeFit {
+            prims: &prims,
+            goal: &goal,
+            mid: 25f64.to_radians(),
+            half: 15f64.to_radians(),
+            budget: std::cell::Cell::new(usize::MAX),
+        };
+        let z: Vec<f64> = z
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v + 0.1 * k as f64)
+            .collect();
+        let (cost, grad) = fit.evaluate(&z);
+        let bare = Goal {
+            room: None,
+            ..goal.clone()
+        };
+        let without = ShapeFit {
+            goal: &bare,
+            budget: std::cell::Cell::new(usize::MAX),
+            ..fit
+        };
+        assert!(
+            cost > without.evaluate(&z).0 + 1e-3,
+            "the penalties are active"
+        );
+        for v in 0..z.len() {
+            let h = 1e-6;
+            let (mut up, mut down) = (z.clone(), z.clone());
+            up[v] += h;
+            down[v] -= h;
+            let fd = (fit.evaluate(&up).0 - fit.evaluate(&down).0) / (2.0 * h);
+            assert!(
+                (fd - grad[v]).abs() <= 1e-5 * (1.0 + fd.abs()),
+                "variable {v}: {fd} vs {}",
+                grad[v]
+            );
         }
     }
 }
