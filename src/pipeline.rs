@@ -251,8 +251,10 @@ fn better(a: &Report, b: &Report) -> bool {
 const FITS_PER_STEP: usize = 3;
 
 /// Shorten a plan's schedule with the same (A, B) where a shorter one passes verification and
-/// the coils' limits (turns give way to aiming pivot steps, surplus tumbles and steps go).
-fn shorten(problem: &Problem, inst: &Instance, plan: &mut Plan, req: &Requirements) {
+/// the coils' limits (turns give way to aiming pivot steps, surplus tumbles and steps go):
+/// first fitting (A, B) alone; where verification refused what that found, again from its
+/// result with the robots' distances and walls in the fit (up to [`compact::MAX_ROOM_WORK`]).
+fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements) {
     let single_mode = plan.schedule.steps.iter().all(|s| match s.primitive {
         crate::motion::Primitive::Pivot { mode, .. } => mode == 0,
         _ => true,
@@ -269,25 +271,28 @@ fn shorten(problem: &Problem, inst: &Instance, plan: &mut Plan, req: &Requiremen
         .robots
         .iter()
         .map(|r| {
-            let m = inst.margin(r);
+            let m = 0.5 * r.footprint.width.min(r.footprint.length);
             crate::geometry::Point::new(ws.width / 2.0 - m, ws.height / 2.0 - m)
         })
         .collect();
-    let goal = compact::Goal {
+    let plain = compact::Goal {
         a: plan.a,
         b: plan.b,
         heading_deg: plan.heading_deg,
         sweep_min_deg: problem.limits.sweep_min_deg,
         sweep_max_deg: problem.limits.sweep_max_deg,
         step_s: 1.0 / rate,
+        room: None,
+    };
+    let with_room = compact::Goal {
         room: Some(compact::Room {
             starts: &starts,
             seps: &seps,
             tumbles: &tumbles,
             min_distance_mm: problem.limits.min_distance_mm,
-            zigzag: inst.zigzag(),
             half,
         }),
+        ..plain.clone()
     };
     let settings = field::FieldSettings::from_limits(&problem.limits);
     let start = plan.start_state();
@@ -297,7 +302,17 @@ fn shorten(problem: &Problem, inst: &Instance, plan: &mut Plan, req: &Requiremen
         passed && field::coil_schedule(s, plan.heading_deg, &settings, &problem.coils).is_ok()
     };
     let fits = FITS_PER_STEP * plan.schedule.len();
-    if let Some(short) = compact::shorten(&goal, &plan.schedule, fits, &mut accept) {
+    let first = compact::shorten(&plain, &plan.schedule, fits, &mut accept);
+    let mut best = first.schedule;
+    let n = plan.robots.len();
+    let pair_work = plan.schedule.len() * n * n.saturating_sub(1) / 2;
+    if first.cut_by_refusals && pair_work <= compact::MAX_ROOM_WORK {
+        let from = best.as_ref().unwrap_or(&plan.schedule);
+        if let Some(s) = compact::shorten(&with_room, from, fits, &mut accept).schedule {
+            best = Some(s);
+        }
+    }
+    if let Some(short) = best {
         plan.schedule = short;
         // The walk's waypoints in A space: A at the end of each run of pivot steps.
         let mut unit = crate::sim::UnitState::new(plan.heading_deg);
@@ -364,7 +379,7 @@ fn whole_steps(
         },
     };
     if shorten_steps {
-        shorten(problem, inst, &mut plan, &req);
+        shorten(problem, &mut plan, &req);
     }
     let (verification, trajectory) = match verify::verify(
         &plan.robots,

@@ -11,9 +11,12 @@
 //! signs, tumble senses). Its continuous part, one sweep magnitude in `[theta_min,
 //! theta_max]` per pivot step and one angle per turn, is fitted by nonlinear least squares on
 //! `|A(x) - A*|^2 + |B(x) - B*|^2` with argmin's L-BFGS (magnitudes through `mid + half sin
-//! z`, so the bounds hold), warm-started from the schedule it came from. [`shorten`] is a
-//! local search over shapes: it drops one turn, one tumble or one pivot step at a time (turns
-//! first) while the shorter shape still fits exactly and its schedule is accepted.
+//! z`, so the bounds hold), warm-started from the schedule it came from. With a [`Room`] the
+//! fit also penalises robots closer than their distance or nearer the walls than their
+//! margin at every primitive's end. [`shorten`] is a local search over shapes, one primitive
+//! shorter at a time (turns first): drop a turn, a tumble or a pivot step, or replace a turn by
+//! pivot steps moved from a walk; it goes on while the shorter shape still fits exactly and
+//! the caller accepts its schedule (the pipeline: full verification).
 
 use crate::geometry::Point;
 use crate::motion::{PivotEnd, Primitive, Schedule, TumbleSense};
@@ -43,18 +46,15 @@ pub struct Room<'a> {
     pub starts: &'a [Point],
     pub seps: &'a [f64],
     pub tumbles: &'a [f64],
-    /// Centre distance each pair of robots keeps, mm (a pair also keeps the zigzag its
-    /// separations' difference adds within a walk).
+    /// Centre distance each pair of robots keeps, mm.
     pub min_distance_mm: f64,
-    /// How far a unit robot strays from a walk's chord ([`super::instance::Instance::zigzag`]).
-    pub zigzag: f64,
-    /// Largest |x| and |y| of each robot's centre: the workspace shrunk by its margin.
+    /// Largest |x| and |y| of each robot's centre at rest: the workspace shrunk by half the
+    /// footprint's narrower side (never stricter than verification, which decides).
     pub half: Vec<Point>,
 }
 
-/// Room (mm) the fit keeps beyond each distance and wall limit, for verification's samples
-/// within a step.
-const ROOM_SLACK_MM: f64 = 0.01;
+/// Room (mm) the fit keeps beyond each distance and wall limit.
+const ROOM_SLACK_MM: f64 = 1e-3;
 
 /// Residual (unit robot) below which a shape reaches (A*, B*): 1e-10 moves a 10 mm robot by
 /// 1e-9 mm.
@@ -65,11 +65,11 @@ const FIRST_ITERS: u64 = 30;
 const PROMISING_COST: f64 = 1e-6;
 /// Most L-BFGS iterations of a fit's second run.
 const MAX_ITERS: u64 = 150;
-/// Longest schedule [`shorten`] works on (its fits grow with the square of the length).
+/// Longest schedule [`shorten`] works on (both the fits and their cost grow with its length).
 pub const MAX_PRIMITIVES: usize = 120;
-/// Largest robots x primitives [`shorten`] works on with a [`Room`] (each evaluation checks
-/// every pair of robots at every primitive's end).
-pub const MAX_ROOM_WORK: usize = 2_000;
+/// Largest pairs of robots x primitives [`shorten`] works on with a [`Room`] (each
+/// evaluation checks every pair at every primitive's end).
+pub const MAX_ROOM_WORK: usize = 20_000;
 
 /// One primitive of a shape with its variable, if any.
 #[derive(Debug, Clone, Copy)]
@@ -91,7 +91,7 @@ struct ShapeFit<'a> {
 }
 
 /// Most cost and gradient evaluations of one fit.
-const MAX_EVALUATIONS: usize = 600;
+const MAX_EVALUATIONS: usize = 2_000;
 
 impl ShapeFit<'_> {
     fn spend(&self, z: &[f64]) -> Result<(), Error> {
@@ -314,7 +314,7 @@ impl ShapeFit<'_> {
                         continue;
                     }
                     let d = at(i) - at(j);
-                    let need = room.min_distance_mm + ds.abs() * room.zigzag + ROOM_SLACK_MM;
+                    let need = room.min_distance_mm + ROOM_SLACK_MM;
                     let len = d.norm();
                     if len < need && len > 1e-12 {
                         penalise(k, need - len, d / len, ds, dt);
@@ -593,16 +593,20 @@ pub fn shorten(
     schedule: &Schedule,
     max_fits: usize,
     accept: &mut dyn FnMut(&Schedule) -> bool,
-) -> Option<Schedule> {
+) -> Shortened {
+    let mut out = Shortened {
+        schedule: None,
+        cut_by_refusals: false,
+    };
     if schedule.len() > MAX_PRIMITIVES {
-        return None;
+        return out;
     }
     let (mut prims, mut z) = from_schedule(schedule, goal);
-    let mut best = None;
     let (mut fits, mut refused) = (0, 0);
     'rounds: loop {
         for (p, v) in shorter(&prims, &z) {
             if fits >= max_fits || refused >= MAX_REFUSED {
+                out.cut_by_refusals = refused >= MAX_REFUSED;
                 break 'rounds;
             }
             fits += 1;
@@ -610,7 +614,7 @@ pub fn shorten(
                 let s = schedule_of(&p, &v, goal);
                 if accept(&s) {
                     (prims, z) = (p, v);
-                    best = Some(s);
+                    out.schedule = Some(s);
                     continue 'rounds;
                 }
                 refused += 1;
@@ -618,7 +622,17 @@ pub fn shorten(
         }
         break;
     }
-    best
+    out
+}
+
+/// What [`shorten`] found.
+#[derive(Debug, Clone)]
+pub struct Shortened {
+    /// The shortest accepted schedule, if one is shorter than the given one.
+    pub schedule: Option<Schedule>,
+    /// Whether the search stopped because [`MAX_REFUSED`] schedules were refused (a search
+    /// with a [`Room`] may do better).
+    pub cut_by_refusals: bool,
 }
 
 #[cfg(test)]
@@ -665,7 +679,9 @@ mod tests {
             step_s: 0.5,
             room: None,
         };
-        let short = shorten(&goal, &s, 100, &mut |_| true).expect("a shorter schedule");
+        let short = shorten(&goal, &s, 100, &mut |_| true)
+            .schedule
+            .expect("a shorter schedule");
         assert!(short.len() < s.len(), "{} steps", short.len());
         let (fa, fb) = replay(&short, 0.0);
         assert!((fa - a).norm() < 1e-9 && (fb - b).norm() < 1e-9);
@@ -707,7 +723,6 @@ mod tests {
                 seps: &seps,
                 tumbles: &tumbles,
                 min_distance_mm: 12.0,
-                zigzag: 0.03,
                 half: vec![
                     Point::new(55.0, 55.0),
                     Point::new(55.0, 55.0),
