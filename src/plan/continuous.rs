@@ -167,12 +167,25 @@ fn lin(terms: &[(usize, f64)]) -> Linear {
     terms.to_vec()
 }
 
+/// Where tumbling may happen under a final place, whose centre range bounds the pattern where
+/// pivot walking forms it: after the last walk that moves, before the last tumble leg.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Carry {
+    /// Any tumble leg; the centre range is imposed after the second walk.
+    Free,
+    /// No tumble leg between the walks: the pattern stands after the last walk.
+    NotBetweenWalks,
+    /// Tumbling only after the walks (the pattern also stands at the starts when no walk
+    /// moves).
+    AfterWalks,
+}
+
 struct Model<'a> {
     inst: &'a Instance,
     choice: &'a Choice,
-    /// No tumble leg before the first walk (with a final place, so that the pattern cannot
-    /// stand at the starts outside its centre range and be tumbled away from there).
-    walk_first: bool,
+    /// With a final place: which tumble legs before the last may carry the robots (see
+    /// [`Carry`]).
+    carry: Carry,
 }
 
 impl Model<'_> {
@@ -291,13 +304,18 @@ impl Model<'_> {
         prog.bound(v.c, inst.centre.x.min, inst.centre.x.max);
         prog.bound(v.c + 1, inst.centre.y.min, inst.centre.y.max);
         if let Some(fc) = inst.formation_centre {
-            // Pivot walking forms the pattern and tumbling carries it: no tumble leg between
-            // the walks, so the pattern stands after the last walk, before the last tumble
-            // leg; its centre there within the box.
-            let first = if self.walk_first { 0 } else { 2 };
-            for &(carry, _) in &v.legs[first..=2] {
-                prog.eq(lin(&[(carry, 1.0)]), 0.0);
-                prog.eq(lin(&[(carry + 1, 1.0)]), 0.0);
+            // Pivot walking forms the pattern and tumbling carries it: the pattern's centre
+            // before the last tumble leg within the box, and (as `carry` asks) no tumble leg
+            // between or before the walks.
+            let zero: &[usize] = match self.carry {
+                Carry::Free => &[],
+                Carry::NotBetweenWalks => &[2],
+                Carry::AfterWalks => &[0, 2],
+            };
+            for &k in zero {
+                let (leg, _) = v.legs[k];
+                prog.eq(lin(&[(leg, 1.0)]), 0.0);
+                prog.eq(lin(&[(leg + 1, 1.0)]), 0.0);
             }
             let t = self
                 .choice
@@ -594,7 +612,7 @@ pub fn min_error(
     let (first, state) = Model {
         inst,
         choice,
-        walk_first: false,
+        carry: Carry::Free,
     }
     .solve_stage(Stage::Error, Linearisation::default())?;
     // The interior-point solve can stop short of an exact solution; where exactness is a
@@ -648,23 +666,21 @@ pub fn min_time(
     error_sq: f64,
     state: Linearisation,
 ) -> Result<Continuous, ContinuousFailure> {
-    let model = |walk_first| Model {
+    let model = |carry| Model {
         inst,
         choice,
-        walk_first,
+        carry,
     };
-    let (mut out, _) = model(false).solve_stage(Stage::Time { error_sq }, state.clone())?;
-    // Without a walk the pattern stands at the starts: there it must be inside its centre
-    // range too, so plan again with the walk first.
+    let (mut out, _) = model(Carry::Free).solve_stage(Stage::Time { error_sq }, state.clone())?;
+    // Where the pattern stands before the carrying tumbles must be inside its centre range:
+    // when the solution formed it elsewhere (after the first walk, with the second empty; or at
+    // the starts, with no walk), plan again with fewer tumble legs.
     if let Some(fc) = inst.formation_centre {
-        let n = out.starts.len().max(1) as f64;
-        let at_start = out.starts.iter().sum::<Point>() / n;
-        let inside = fc.x.min - 1e-6 <= at_start.x
-            && at_start.x <= fc.x.max + 1e-6
-            && fc.y.min - 1e-6 <= at_start.y
-            && at_start.y <= fc.y.max + 1e-6;
-        if out.a().norm() < 1e-9 && !inside {
-            (out, _) = model(true).solve_stage(Stage::Time { error_sq }, state)?;
+        for carry in [Carry::NotBetweenWalks, Carry::AfterWalks] {
+            if formed_inside(&out, &choice.robots, fc) {
+                break;
+            }
+            (out, _) = model(carry).solve_stage(Stage::Time { error_sq }, state.clone())?;
         }
     }
     if error_sq <= EXACT_ERROR_SQ {
@@ -673,6 +689,21 @@ pub fn min_time(
         out.error_sq = 0.0;
     }
     Ok(out)
+}
+
+/// Whether the robots' centroid where the whole-step plan forms the pattern lies in `range`:
+/// after the last walk leg that the step synthesis keeps (it folds shorter walk legs into
+/// the first), else after the first that moves at all, else at the starts.
+fn formed_inside(sol: &Continuous, robots: &[Robot], range: crate::problem::Region2) -> bool {
+    let last_walk = sol
+        .legs
+        .iter()
+        .rposition(|l| l.walk && l.d.norm() >= super::WALK_FOLD_UNITS)
+        .or_else(|| sol.legs.iter().position(|l| l.walk && l.d.norm() > 1e-9));
+    let at = sol.station(robots, last_walk.map_or(0, |k| k + 1));
+    let c = at.iter().sum::<Point>() / at.len().max(1) as f64;
+    let within = |r: crate::problem::Interval, v: f64| r.min - 1e-6 <= v && v <= r.max + 1e-6;
+    within(range.x, c.x) && within(range.y, c.y)
 }
 
 /// Rounds of polishing an exact solution (each removes the residual left by the last).

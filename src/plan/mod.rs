@@ -154,7 +154,7 @@ impl Plan {
 /// tolerance.
 const NOISE_MM: f64 = EXACT_TOLERANCE_MM / 10.0;
 /// Walk legs shorter than this (unit robot, mm) are folded into the longest walk leg.
-const WALK_FOLD_UNITS: f64 = 0.02;
+pub(crate) const WALK_FOLD_UNITS: f64 = 0.02;
 /// Tumble legs shorter than this (unit tumbles) are folded into the longest tumble leg.
 const TUMBLE_FOLD_UNITS: f64 = 0.05;
 
