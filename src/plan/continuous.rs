@@ -171,7 +171,7 @@ fn lin(terms: &[(usize, f64)]) -> Linear {
 /// pivot walking forms it: after the last walk that moves, before the last tumble leg.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Carry {
-    /// Any tumble leg; the centre range is imposed after the second walk.
+    /// Any tumble leg; the centre range is imposed before the last tumble leg.
     Free,
     /// No tumble leg between the walks: the pattern stands after the last walk.
     NotBetweenWalks,
@@ -692,14 +692,16 @@ pub fn min_time(
 }
 
 /// Whether the robots' centroid where the whole-step plan forms the pattern lies in `range`:
-/// after the last walk leg that the step synthesis keeps (it folds shorter walk legs into
-/// the first), else after the first that moves at all, else at the starts.
+/// after the last walk leg that the step synthesis keeps (it folds shorter walk legs into the
+/// longest); when none is that long, after the first walk leg, which takes them all; with no
+/// walk at all, at the starts.
 fn formed_inside(sol: &Continuous, robots: &[Robot], range: crate::problem::Region2) -> bool {
+    let moves = sol.legs.iter().any(|l| l.walk && l.d.norm() > 1e-9);
     let last_walk = sol
         .legs
         .iter()
         .rposition(|l| l.walk && l.d.norm() >= super::WALK_FOLD_UNITS)
-        .or_else(|| sol.legs.iter().position(|l| l.walk && l.d.norm() > 1e-9));
+        .or_else(|| sol.legs.iter().position(|l| l.walk).filter(|_| moves));
     let at = sol.station(robots, last_walk.map_or(0, |k| k + 1));
     let c = at.iter().sum::<Point>() / at.len().max(1) as f64;
     let within = |r: crate::problem::Interval, v: f64| r.min - 1e-6 <= v && v <= r.max + 1e-6;

@@ -71,8 +71,8 @@ pub struct Best {
     pub step_bound: Option<usize>,
 }
 
-/// The best of `choices` by (least error, then least time); the flag tells whether every
-/// continuous solve was convex (so the best is a true optimum).
+/// The best of `choices` by (least error, then least time), with what the enumeration proves
+/// ([`Best`]).
 pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best, PlanError> {
     let mut errors = Vec::with_capacity(choices.len());
     let mut reason = None;
