@@ -104,14 +104,6 @@ impl ShapeFit<'_> {
     }
 }
 
-fn u(psi: f64) -> Point {
-    Point::new(psi.cos(), psi.sin())
-}
-
-fn du(psi: f64) -> Point {
-    Point::new(-psi.sin(), psi.cos())
-}
-
 impl ShapeFit<'_> {
     /// Angle (rad) of each primitive's variable, and its derivative by z.
     fn angle(&self, p: &Prim, z: f64) -> (f64, f64) {
@@ -143,68 +135,13 @@ impl ShapeFit<'_> {
         }
         psi
     }
-
-    /// (A - A*, B - B*) and its Jacobian by the variables (4 rows).
-    fn residual(&self, z: &[f64]) -> ([f64; 4], Vec<[f64; 4]>) {
-        let psi = self.headings(z);
-        let (mut a, mut b) = (Point::zeros(), Point::zeros());
-        // d(sum)/d(psi_j) for each heading index j.
-        let mut d_psi = vec![[0.0; 4]; psi.len()];
-        for (j, p) in self.prims.iter().enumerate() {
-            match *p {
-                Prim::Pivot { end, .. } => {
-                    a += 0.5 * end * (u(psi[j + 1]) - u(psi[j]));
-                    let (g1, g0) = (0.5 * end * du(psi[j + 1]), -0.5 * end * du(psi[j]));
-                    d_psi[j + 1][0] += g1.x;
-                    d_psi[j + 1][1] += g1.y;
-                    d_psi[j][0] += g0.x;
-                    d_psi[j][1] += g0.y;
-                }
-                Prim::Tumble { sense } => {
-                    b += sense * u(psi[j]);
-                    let g = sense * du(psi[j]);
-                    d_psi[j][2] += g.x;
-                    d_psi[j][3] += g.y;
-                }
-                Prim::Turn => {}
-            }
-        }
-        let r = [
-            a.x - self.goal.a.x,
-            a.y - self.goal.a.y,
-            b.x - self.goal.b.x,
-            b.y - self.goal.b.y,
-        ];
-        // A variable at primitive j moves every heading after it: suffix sums.
-        let mut suffix = vec![[0.0; 4]; psi.len() + 1];
-        for j in (0..psi.len()).rev() {
-            for c in 0..4 {
-                suffix[j][c] = suffix[j + 1][c] + d_psi[j][c];
-            }
-        }
-        let mut jac = Vec::with_capacity(z.len());
-        let mut k = 0;
-        for (j, p) in self.prims.iter().enumerate() {
-            if matches!(p, Prim::Tumble { .. }) {
-                continue;
-            }
-            let dz = self.angle(p, z[k]).1;
-            k += 1;
-            let mut row = [0.0; 4];
-            for c in 0..4 {
-                row[c] = suffix[j + 1][c] * dz;
-            }
-            jac.push(row);
-        }
-        (r, jac)
-    }
 }
 
 impl ShapeFit<'_> {
     /// Half the squared residual of (A, B), plus half the squared shortfalls of the robots'
     /// distances and wall margins at every primitive's end (with a [`Room`]); and its
-    /// gradient.
-    fn evaluate(&self, z: &[f64]) -> (f64, Vec<f64>) {
+    /// gradient; and (A - A*, B - B*).
+    fn evaluate(&self, z: &[f64]) -> Evaluation {
         // Stations after each primitive: (A_k, B_k), and prefix sums of the heading
         // derivatives: dS_k / dz_v = dtheta_v (P1[k + 1] - P1[q] + P0[k + 1] - P0[q + 1]) for
         // the variable v of primitive q <= k (P1: a pivot's end heading; P0: its start heading
@@ -270,7 +207,11 @@ impl ShapeFit<'_> {
             })
             .collect();
         let Some(room) = &self.goal.room else {
-            return (cost, grad);
+            return Evaluation {
+                cost,
+                grad,
+                residual: r,
+            };
         };
         let n = room.starts.len();
         // dS_k/dz_v = dtheta_v (K_k - Q_v) with K_k = P1[k + 1] + P0[k + 1] and Q_v = P1[q] +
@@ -336,8 +277,20 @@ impl ShapeFit<'_> {
             let wq: f64 = (0..4).map(|c| suffix_w[q][c] * qv[c]).sum();
             grad[v] -= dz * (suffix_k[q] - wq);
         }
-        (cost, grad)
+        Evaluation {
+            cost,
+            grad,
+            residual: r,
+        }
     }
+}
+
+/// What [`ShapeFit::evaluate`] returns.
+struct Evaluation {
+    cost: f64,
+    grad: Vec<f64>,
+    /// (A - A*, B - B*).
+    residual: [f64; 4],
 }
 
 impl CostFunction for ShapeFit<'_> {
@@ -345,7 +298,7 @@ impl CostFunction for ShapeFit<'_> {
     type Output = f64;
     fn cost(&self, z: &Vec<f64>) -> Result<f64, Error> {
         self.spend(z)?;
-        Ok(self.evaluate(z).0)
+        Ok(self.evaluate(z).cost)
     }
 }
 
@@ -354,7 +307,7 @@ impl Gradient for ShapeFit<'_> {
     type Gradient = Vec<f64>;
     fn gradient(&self, z: &Vec<f64>) -> Result<Vec<f64>, Error> {
         self.spend(z)?;
-        Ok(self.evaluate(z).1)
+        Ok(self.evaluate(z).grad)
     }
 }
 
@@ -543,7 +496,7 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal) -> Option<Vec<f64>> {
         budget: std::cell::Cell::new(MAX_EVALUATIONS),
     };
     let small = |z: &[f64]| {
-        let (r, _) = problem().residual(z);
+        let r = problem().evaluate(z).residual;
         r.iter().map(|v| v * v).sum::<f64>().sqrt() < RESIDUAL
     };
     if z0.is_empty() {
@@ -743,7 +696,7 @@ mod tests {
             .enumerate()
             .map(|(k, v)| v + 0.1 * k as f64)
             .collect();
-        let (cost, grad) = fit.evaluate(&z);
+        let Evaluation { cost, grad, .. } = fit.evaluate(&z);
         let bare = Goal {
             room: None,
             ..goal.clone()
@@ -754,7 +707,7 @@ mod tests {
             ..fit
         };
         assert!(
-            cost > without.evaluate(&z).0 + 1e-3,
+            cost > without.evaluate(&z).cost + 1e-3,
             "the penalties are active"
         );
         for v in 0..z.len() {
@@ -762,7 +715,7 @@ mod tests {
             let (mut up, mut down) = (z.clone(), z.clone());
             up[v] += h;
             down[v] -= h;
-            let fd = (fit.evaluate(&up).0 - fit.evaluate(&down).0) / (2.0 * h);
+            let fd = (fit.evaluate(&up).cost - fit.evaluate(&down).cost) / (2.0 * h);
             assert!(
                 (fd - grad[v]).abs() <= 1e-5 * (1.0 + fd.abs()),
                 "variable {v}: {fd} vs {}",
