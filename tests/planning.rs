@@ -439,3 +439,27 @@ points_mm = [[2403.0, 2410.123456789], [2465.0, 2410.123456789]]
         }
     }
 }
+
+#[test]
+fn a_free_rotations_least_radius_tightens_the_duration_bound() {
+    // triangle_given: the least-error pattern stands at its least radius (14 mm), so the bound
+    // must count the displacement that radius needs. With the radius free down to 0.001 mm
+    // the allowed set only grows: that bound is weaker, and both hold for their plans.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/triangle_given.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let loose_text = text.replace("min = 14, max = 22", "min = 0.001, max = 22");
+    assert_ne!(text, loose_text);
+    let bound_of = |text: &str| {
+        let problem = magswarm::input::parse_problem(&path, text).unwrap();
+        let r = pipeline::solve(&problem, plan::planner("exact").unwrap().as_ref());
+        assert_eq!(r.status, Status::Approximate, "{:?}", r.reason);
+        let lb = r.lower_bound_s.expect("exact proves a bound");
+        assert!(r.duration_s() >= lb - 1e-9);
+        lb
+    };
+    let (tight, loose) = (bound_of(&text), bound_of(&loose_text));
+    assert!(
+        tight > loose + 1.0,
+        "bound {tight} s, with the radius free {loose} s"
+    );
+}

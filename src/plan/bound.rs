@@ -15,14 +15,116 @@
 //! convex (the value function of a convex program in K) and least at the continuous optimum
 //! `|B*|`, so integers are tried outward from `|B*|` until `h` alone passes the best integer
 //! value found: every K not tried is pruned by that bound.
+//!
+//! A free rotation with a least radius makes the pose `m` (radius times the rotation's unit
+//! vector) range over an annulus, which is not convex. Its rotation range is split into
+//! sectors of at most [`SECTOR_DEG`]; in a sector of width w about direction `u`, `|m| >= r`
+//! implies `m . u >= r cos(w / 2)`, a half-plane. The union of the sectors' convex sets holds
+//! the annulus, so the least bound over the sectors is valid.
 
-use super::continuous::{pose_bounds, start_in_region, Choice, EXACT_ERROR_SQ};
+use super::choices;
+use super::continuous::{min_radius, pose_bounds, start_in_region, Choice, EXACT_ERROR_SQ};
 use super::instance::Instance;
+use crate::geometry::Point;
+use crate::sim::heading_vector;
 use crate::solver::{Linear, Program, SolveStatus};
 
 /// Slack (in steps) given to the solver's accuracy before rounding up: a bound rounded down
 /// by it stays valid.
 const ROUNDING_SLACK: f64 = 1e-6;
+
+/// Widest rotation sector (deg) of a free rotation with a least radius: the relaxation of
+/// `|m| >= r` within it is `m . u >= r cos(15 deg)`, 3.4 % below r.
+const SECTOR_DEG: f64 = 30.0;
+
+/// A range of the pattern's rotation (deg), narrower than 180 degrees.
+#[derive(Debug, Clone, Copy)]
+struct Sector {
+    from_deg: f64,
+    to_deg: f64,
+}
+
+/// The sectors a bound is taken over (`[None]` when the pose set is convex as it is), and the
+/// pattern's symmetry when the sectors cover only one period of it.
+fn sectors(inst: &Instance) -> (Vec<Option<Sector>>, Option<Symmetry>) {
+    let rot = inst.rotation_deg;
+    if rot.is_fixed() || min_radius(inst) <= 0.0 {
+        return (vec![None], None);
+    }
+    let symmetry = (rot.max - rot.min >= 360.0)
+        .then(|| symmetry(inst))
+        .flatten();
+    let width = symmetry
+        .as_ref()
+        .map_or((rot.max - rot.min).min(360.0), |s| s.period_deg);
+    let count = (width / SECTOR_DEG).ceil().max(1.0) as usize;
+    let step = width / count as f64;
+    let sectors = (0..count)
+        .map(|k| {
+            Some(Sector {
+                from_deg: rot.min + k as f64 * step,
+                to_deg: rot.min + (k + 1) as f64 * step,
+            })
+        })
+        .collect();
+    (sectors, symmetry)
+}
+
+/// A rotation that maps the pattern's vertices onto themselves: vertex `v` turned by
+/// `period_deg` lands on vertex `image[v]`.
+struct Symmetry {
+    period_deg: f64,
+    image: Vec<usize>,
+}
+
+/// The pattern's rotational symmetry by a turn of 360 / (vertex count), if it has it and the
+/// vertex-to-robot matching may follow it (the assignment is free, or the slots interchange).
+fn symmetry(inst: &Instance) -> Option<Symmetry> {
+    let v = &inst.vertices;
+    if v.len() < 2 || !(choices::assignment_is_free(inst) || choices::interchangeable(inst)) {
+        return None;
+    }
+    let period_deg = 360.0 / v.len() as f64;
+    let turn = heading_vector(period_deg);
+    let scale = v.iter().map(|p| p.norm()).fold(0.0, f64::max);
+    let image = v
+        .iter()
+        .map(|p| {
+            let q = Point::new(turn.x * p.x - turn.y * p.y, turn.y * p.x + turn.x * p.y);
+            v.iter()
+                .position(|w| (w - q).norm() <= 1e-9 * scale.max(1.0))
+        })
+        .collect::<Option<Vec<usize>>>()?;
+    Some(Symmetry { period_deg, image })
+}
+
+/// `choices` and their images under every power of the symmetry, without repeats: turning a
+/// choice by one period is its image at the unturned pose, so a bound over them and one
+/// period of rotations covers every rotation of `choices`.
+fn closure(choices: &[&Choice], symmetry: &Symmetry) -> Vec<Choice> {
+    let mut seen = std::collections::HashSet::new();
+    let mut out = Vec::new();
+    for &c in choices {
+        let mut vertex_of = c.vertex_of.clone();
+        for _ in 0..symmetry.image.len() {
+            let key: (Vec<usize>, Vec<u64>) = (
+                vertex_of.clone(),
+                c.robots
+                    .iter()
+                    .flat_map(|r| [r.primary_separation().to_bits(), r.tumble_length.to_bits()])
+                    .collect(),
+            );
+            if seen.insert(key) {
+                out.push(Choice {
+                    vertex_of: vertex_of.clone(),
+                    ..c.clone()
+                });
+            }
+            vertex_of = vertex_of.iter().map(|&k| symmetry.image[k]).collect();
+        }
+    }
+    out
+}
 
 /// Why no bound could be computed.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,8 +149,7 @@ enum Goal {
 /// robots of `choice` from starts the problem allows to their vertices of a pattern pose the
 /// problem allows, within squared error `error_sq` (mm^2) of them.
 pub fn step_bound(inst: &Instance, choice: &Choice, error_sq: f64) -> Result<usize, BoundFailure> {
-    let (_, b_star) = solve(inst, choice, error_sq, Goal::Relaxed)?;
-    refine(inst, choice, error_sq, b_star, usize::MAX)
+    least_step_bound(inst, &[choice], error_sq)?.ok_or(BoundFailure::Infeasible)
 }
 
 /// The least [`step_bound`] over `choices`; `None` when no choice admits a plan. Choices are
@@ -59,32 +160,48 @@ pub fn least_step_bound(
     choices: &[&Choice],
     error_sq: f64,
 ) -> Result<Option<usize>, BoundFailure> {
-    let mut relaxed = Vec::with_capacity(choices.len());
-    for &choice in choices {
-        match solve(inst, choice, error_sq, Goal::Relaxed) {
-            Ok((value, b_star)) => relaxed.push((value, b_star, choice)),
-            Err(BoundFailure::Infeasible) => {}
-            Err(e) => return Err(e),
+    let (sectors, symmetry) = sectors(inst);
+    let images = symmetry.map(|s| closure(choices, &s));
+    let choices: Vec<&Choice> = match &images {
+        Some(images) => images.iter().collect(),
+        None => choices.to_vec(),
+    };
+    let mut relaxed = Vec::with_capacity(choices.len() * sectors.len());
+    for &choice in &choices {
+        for &sector in &sectors {
+            let part = Part { choice, sector };
+            match solve(inst, part, error_sq, Goal::Relaxed) {
+                Ok((value, b_star)) => relaxed.push((value, b_star, part)),
+                Err(BoundFailure::Infeasible) => {}
+                Err(e) => return Err(e),
+            }
         }
     }
     relaxed.sort_by(|x, y| x.0.total_cmp(&y.0));
     let mut best: Option<usize> = None;
-    for (value, b_star, choice) in relaxed {
+    for (value, b_star, part) in relaxed {
         let cutoff = best.unwrap_or(usize::MAX);
         if value - ROUNDING_SLACK >= cutoff as f64 {
             break;
         }
-        let k = refine(inst, choice, error_sq, b_star, cutoff)?;
+        let k = refine(inst, part, error_sq, b_star, cutoff)?;
         best = Some(best.map_or(k, |b| b.min(k)));
     }
     Ok(best)
+}
+
+/// One convex piece of a choice's allowed set: the choice, and its rotation sector if any.
+#[derive(Clone, Copy)]
+struct Part<'a> {
+    choice: &'a Choice,
+    sector: Option<Sector>,
 }
 
 /// The integer search over tumble counts for one choice, from the continuous optimum's |B*|;
 /// a result at or above `cutoff` may be reported as `cutoff`.
 fn refine(
     inst: &Instance,
-    choice: &Choice,
+    part: Part,
     error_sq: f64,
     b_star: f64,
     cutoff: usize,
@@ -92,7 +209,7 @@ fn refine(
     let w = inst.pivot_cost();
     // (primitives, h(K)) for K tumbles; `None` when K tumbles cannot reach the allowed set.
     let steps = |k: usize| -> Result<Option<(usize, f64)>, BoundFailure> {
-        match solve(inst, choice, error_sq, Goal::Tumbles(k)) {
+        match solve(inst, part, error_sq, Goal::Tumbles(k)) {
             Ok((g, _)) => {
                 let m = (w * g - ROUNDING_SLACK).ceil().max(0.0) as usize;
                 Ok(Some((k + m, k as f64 + w * g)))
@@ -132,10 +249,11 @@ fn refine(
 /// One bound program: variables A, |A|, B, |B|, centre, pose, starts, errors.
 fn solve(
     inst: &Instance,
-    choice: &Choice,
+    part: Part,
     error_sq: f64,
     goal: Goal,
 ) -> Result<(f64, f64), BoundFailure> {
+    let choice = part.choice;
     let n = inst.n();
     let mut prog = Program::new();
     let (a, ta, b, tb) = (
@@ -204,6 +322,21 @@ fn solve(
     prog.bound(c, inst.centre.x.min, inst.centre.x.max);
     prog.bound(c + 1, inst.centre.y.min, inst.centre.y.max);
     pose_bounds(inst, &mut prog, m);
+    if let Some(sector) = part.sector {
+        let (u1, u2) = (
+            heading_vector(sector.from_deg),
+            heading_vector(sector.to_deg),
+        );
+        let mid = heading_vector(0.5 * (sector.from_deg + sector.to_deg));
+        let half_width = 0.5 * (sector.to_deg - sector.from_deg).to_radians();
+        // cross(u1, m) >= 0, cross(m, u2) >= 0 and m . mid >= r cos(w / 2).
+        prog.ge(vec![(m, -u1.y), (m + 1, u1.x)], 0.0);
+        prog.ge(vec![(m, u2.y), (m + 1, -u2.x)], 0.0);
+        prog.ge(
+            vec![(m, mid.x), (m + 1, mid.y)],
+            min_radius(inst) * half_width.cos(),
+        );
+    }
     let sol = prog.solve_with(&inst.solver_settings());
     match sol.status {
         SolveStatus::Solved => {
