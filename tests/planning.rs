@@ -463,3 +463,24 @@ fn a_free_rotations_least_radius_tightens_the_duration_bound() {
         "bound {tight} s, with the radius free {loose} s"
     );
 }
+
+#[test]
+fn robots_passing_each_other_count_their_detour_in_the_bound() {
+    // order_change: A = (-14, 0) and B = (7.5, 0) are fixed, and the 3 mm and 5 mm robots must
+    // pass: A goes around the disc of radius 11 / 2 about (-7.5, 0). Tangent, arc, tangent:
+    // a pivot step carries A at most theta_max / 2 = 20 deg of arc, so M >= 54, and K >= 8.
+    let (r0, d0, d1) = (5.5f64, 7.5f64, 6.5f64);
+    let path = (d0 * d0 - r0 * r0).sqrt()
+        + (d1 * d1 - r0 * r0).sqrt()
+        + r0 * (std::f64::consts::PI - (r0 / d0).acos() - (r0 / d1).acos());
+    let pivots = (path / 20f64.to_radians()).ceil();
+    assert_eq!(pivots, 54.0);
+    let bound_s = (pivots + 8.0) / 2.0;
+    for name in ["exact", "relaxed"] {
+        let r = solve("order_change.toml", name);
+        assert_eq!(r.status, Status::Solved, "{name}: {:?}", r.reason);
+        let lb = r.lower_bound_s.expect("a proven bound");
+        assert!((lb - bound_s).abs() < 1e-9, "{name}: bound {lb} s");
+        assert!(r.duration_s() >= lb - 1e-9);
+    }
+}

@@ -16,6 +16,10 @@
 //! `|B*|`, so integers are tried outward from `|B*|` until `h` alone passes the best integer
 //! value found: every K not tried is pruned by that bound.
 //!
+//! With given starts, the robots' distance adds a floor on M: the A path must go around the
+//! discs where two robots would be too close, and a pivot step moves A along an arc of at most
+//! `theta_max / 2` ([`pivot_floor`]).
+//!
 //! A free rotation with a least radius makes the pose `m` (radius times the rotation's unit
 //! vector) range over an annulus, which is not convex. Its rotation range is split into
 //! sectors of at most [`SECTOR_DEG`]; in a sector of width w about direction `u`, `|m| >= r`
@@ -24,6 +28,7 @@
 
 use super::choices;
 use super::continuous::{min_radius, pose_bounds, start_in_region, Choice, EXACT_ERROR_SQ};
+use super::detour;
 use super::instance::Instance;
 use crate::geometry::Point;
 use crate::sim::heading_vector;
@@ -143,6 +148,8 @@ enum Goal {
     Relaxed,
     /// Minimise `|A|` with `|B| <= k`.
     Tumbles(usize),
+    /// Minimise `sign * A[axis]`: one side of the allowed A's bounding box.
+    Extent { axis: usize, sign: f64 },
 }
 
 /// The least number of primitives (pivot steps plus tumbles) of any schedule that takes the
@@ -207,12 +214,14 @@ fn refine(
     cutoff: usize,
 ) -> Result<usize, BoundFailure> {
     let w = inst.pivot_cost();
+    let floor = pivot_floor(inst, part, error_sq)?;
     // (primitives, h(K)) for K tumbles; `None` when K tumbles cannot reach the allowed set.
     let steps = |k: usize| -> Result<Option<(usize, f64)>, BoundFailure> {
         match solve(inst, part, error_sq, Goal::Tumbles(k)) {
             Ok((g, _)) => {
-                let m = (w * g - ROUNDING_SLACK).ceil().max(0.0) as usize;
-                Ok(Some((k + m, k as f64 + w * g)))
+                let pivots = (w * g).max(floor);
+                let m = (pivots - ROUNDING_SLACK).ceil().max(0.0) as usize;
+                Ok(Some((k + m, k as f64 + pivots)))
             }
             Err(BoundFailure::Infeasible) => Ok(None),
             Err(e) => Err(e),
@@ -244,6 +253,51 @@ fn refine(
         return Err(BoundFailure::Solver("no tumble count was feasible".into()));
     }
     Ok(best)
+}
+
+/// Least pivot steps of any plan of `part` that keeps every pair of robots apart: with given
+/// starts and equal tumble lengths, robots i and j are closer than d exactly while A is in
+/// the open disc of radius `d / |s_i - s_j|` about `-(p_i - p_j) / (s_i - s_j)` (MODEL.md).
+/// A pivot step carries A along an arc of length `theta / 2`, so the A path, at most `M
+/// theta_max / 2` long, goes from 0 around those discs to the final A. That A lies in the
+/// allowed set's bounding box, within `rho` of its centre `c`; with the discs shrunk by
+/// `rho`, the path continued straight to `c` avoids them, so it is at least the shortest
+/// such path to `c` less `rho`. Zero without given starts or without a distance to keep.
+fn pivot_floor(inst: &Instance, part: Part, error_sq: f64) -> Result<f64, BoundFailure> {
+    let d = inst.limits.min_distance_mm;
+    let starts: Option<Vec<Point>> = inst.slots.iter().map(|s| s.start).collect();
+    let Some(starts) = starts.filter(|_| d > 0.0) else {
+        return Ok(0.0);
+    };
+    let robots = &part.choice.robots;
+    let mut discs = Vec::new();
+    for i in 0..robots.len() {
+        for j in i + 1..robots.len() {
+            let ds = robots[i].primary_separation() - robots[j].primary_separation();
+            let dt = robots[i].tumble_length - robots[j].tumble_length;
+            if ds.abs() > 1e-9 && dt.abs() <= 1e-12 * robots[i].tumble_length.abs().max(1.0) {
+                discs.push((-(starts[i] - starts[j]) / ds, d / ds.abs()));
+            }
+        }
+    }
+    if discs.is_empty() {
+        return Ok(0.0);
+    }
+    let mut side = [0.0; 4];
+    for (k, slot) in side.iter_mut().enumerate() {
+        let (axis, sign) = (k / 2, if k % 2 == 0 { 1.0 } else { -1.0 });
+        *slot = solve(inst, part, error_sq, Goal::Extent { axis, sign })?.0;
+    }
+    let centre = Point::new(0.5 * (side[0] + side[1]), 0.5 * (side[2] + side[3]));
+    let rho = 0.5 * (side[1] - side[0]).hypot(side[3] - side[2]) + ROUNDING_SLACK;
+    let shrunk: Vec<(Point, f64)> = discs
+        .into_iter()
+        .filter(|&(_, r)| r > rho)
+        .map(|(c, r)| (c, r - rho))
+        .collect();
+    let path = detour::shortest_path_around_discs(Point::zeros(), centre, &shrunk) - rho;
+    let arc_per_step = 0.5 * inst.limits.sweep_max_deg.to_radians();
+    Ok((path / arc_per_step).max(0.0))
 }
 
 /// One bound program: variables A, |A|, B, |B|, centre, pose, starts, errors.
@@ -280,6 +334,7 @@ fn solve(
             prog.cost(ta, 1.0);
             prog.le(var(tb), k as f64);
         }
+        Goal::Extent { axis, sign } => prog.cost(a + axis, sign),
     }
     if error_sq <= EXACT_ERROR_SQ {
         (0..2 * n).for_each(|k| prog.eq(var(e + k), 0.0));
@@ -344,6 +399,7 @@ fn solve(
             let value = match goal {
                 Goal::Relaxed => inst.pivot_cost() * norm(a) + norm(b),
                 Goal::Tumbles(_) => norm(a),
+                Goal::Extent { axis, .. } => sol.x[a + axis],
             };
             Ok((value, norm(b)))
         }

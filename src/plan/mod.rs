@@ -6,6 +6,7 @@ pub mod bound;
 pub mod choices;
 pub mod compact;
 pub mod continuous;
+pub(crate) mod detour;
 pub mod exact;
 pub mod instance;
 pub mod leader;
