@@ -56,9 +56,7 @@ fn sectors(inst: &Instance) -> (Vec<Option<Sector>>, Option<Symmetry>) {
     if rot.is_fixed() || min_radius(inst) <= 0.0 {
         return (vec![None], None);
     }
-    let symmetry = (rot.max - rot.min >= 360.0)
-        .then(|| symmetry(inst))
-        .flatten();
+    let symmetry = symmetry(inst);
     let width = symmetry
         .as_ref()
         .map_or((rot.max - rot.min).min(360.0), |s| s.period_deg);
@@ -77,16 +75,22 @@ fn sectors(inst: &Instance) -> (Vec<Option<Sector>>, Option<Symmetry>) {
 
 /// A rotation that maps the pattern's vertices onto themselves: vertex `v` turned by
 /// `period_deg` lands on vertex `image[v]`.
-struct Symmetry {
-    period_deg: f64,
-    image: Vec<usize>,
+pub(crate) struct Symmetry {
+    pub period_deg: f64,
+    pub image: Vec<usize>,
 }
 
-/// The pattern's rotational symmetry by a turn of 360 / (vertex count), if it has it and the
-/// vertex-to-robot matching may follow it (the assignment is free, or the slots interchange).
-fn symmetry(inst: &Instance) -> Option<Symmetry> {
+/// The pattern's rotational symmetry by a turn of 360 / (vertex count), if it has it, its
+/// rotation is free over a whole turn, and the vertex-to-robot matching may follow it (the
+/// assignment is free, or the slots interchange). A choice turned by one period is then the
+/// same plan as its image at the unturned pose.
+pub(crate) fn symmetry(inst: &Instance) -> Option<Symmetry> {
     let v = &inst.vertices;
-    if v.len() < 2 || !(choices::assignment_is_free(inst) || choices::interchangeable(inst)) {
+    let rot = inst.rotation_deg;
+    if v.len() < 2
+        || rot.max - rot.min < 360.0
+        || !(choices::assignment_is_free(inst) || choices::interchangeable(inst))
+    {
         return None;
     }
     let period_deg = 360.0 / v.len() as f64;

@@ -146,6 +146,11 @@ struct Cut {
 pub struct Linearisation {
     cuts: Vec<Cut>,
     scale_dir: Option<Point>,
+    /// Where the pose's least radius is linearised when the solve put the pose at the centre,
+    /// where every direction is a tangent (default: the middle of the rotation range).
+    fallback_dir: Option<Point>,
+    /// Whether that fallback was taken.
+    fell_back: bool,
 }
 
 impl Linearisation {
@@ -519,7 +524,12 @@ impl Model<'_> {
                 state.scale_dir = Some(if m.norm() > 1e-6 {
                     m / m.norm()
                 } else {
-                    heading_vector(0.5 * (self.inst.rotation_deg.min + self.inst.rotation_deg.max))
+                    state.fell_back = true;
+                    state.fallback_dir.unwrap_or_else(|| {
+                        heading_vector(
+                            0.5 * (self.inst.rotation_deg.min + self.inst.rotation_deg.max),
+                        )
+                    })
                 });
                 again = true;
             }
@@ -609,12 +619,30 @@ pub fn min_error(
     if inst.slots.iter().all(|s| s.start.is_none()) {
         return Ok((0.0, Linearisation::default()));
     }
-    let (first, state) = Model {
+    let model = Model {
         inst,
         choice,
         carry: Carry::Free,
+    };
+    let (mut first, mut state) = model.solve_stage(Stage::Error, Linearisation::default())?;
+    // A pose linearised at an arbitrary direction: with a symmetric pattern, try the
+    // directions its turned images would have started from (exact lists one per orbit).
+    if state.fell_back {
+        if let Some(sym) = super::bound::symmetry(inst) {
+            let mid = 0.5 * (inst.rotation_deg.min + inst.rotation_deg.max);
+            for k in 1..sym.image.len() {
+                let start = Linearisation {
+                    fallback_dir: Some(heading_vector(mid + k as f64 * sym.period_deg)),
+                    ..Linearisation::default()
+                };
+                if let Ok((sol, st)) = model.solve_stage(Stage::Error, start) {
+                    if sol.error_sq < first.error_sq {
+                        (first, state) = (sol, st);
+                    }
+                }
+            }
+        }
     }
-    .solve_stage(Stage::Error, Linearisation::default())?;
     // The interior-point solve can stop short of an exact solution; where exactness is a
     // linear question, decide it.
     let stopped_short = first.error_sq <= STOPPED_SHORT_ERROR_SQ

@@ -30,12 +30,24 @@ impl Default for Exact {
 }
 
 /// Every discrete choice of `inst`, at most `limit`; the flag says whether the list is whole.
+/// With a free assignment to a pattern whose rotation symmetry the pose range allows, only
+/// one assignment of each orbit is listed (the least of its turned images): the others are
+/// the same plans at turned poses.
 pub fn all_choices(inst: &Instance, limit: usize) -> (Vec<Choice>, bool) {
     let n = inst.n();
     let counts: Vec<usize> = inst.kinds.iter().map(|k| k.count).collect();
     let kinds = choices::kind_sequences(&counts, open_slots(inst).len(), limit + 1);
     let perms = if assignment_is_free(inst) {
-        choices::permutations(n, limit + 1)
+        let all = (1..=n).try_fold(1usize, |f, k| f.checked_mul(k));
+        match bound::symmetry(inst) {
+            // Every orbit's least member, when the whole list is at most n times the limit.
+            Some(sym) if all.is_some_and(|all| all <= (limit + 1).saturating_mul(n)) => {
+                let mut perms = choices::permutations(n, usize::MAX);
+                perms.retain(|p| least_of_orbit(p, &sym.image));
+                perms
+            }
+            _ => choices::permutations(n, limit + 1),
+        }
     } else {
         vec![(0..n).collect()]
     };
@@ -51,6 +63,19 @@ pub fn all_choices(inst: &Instance, limit: usize) -> (Vec<Choice>, bool) {
     let whole = out.len() <= limit;
     out.truncate(limit);
     (out, whole)
+}
+
+/// Whether the assignment `vertex_of` is no greater (lexicographically) than its images
+/// under every power of the vertex map `image`.
+fn least_of_orbit(vertex_of: &[usize], image: &[usize]) -> bool {
+    let mut turned = vertex_of.to_vec();
+    for _ in 1..image.len() {
+        turned.iter_mut().for_each(|v| *v = image[*v]);
+        if turned.as_slice() < vertex_of {
+            return false;
+        }
+    }
+    true
 }
 
 /// The best of a list of choices.
@@ -272,5 +297,30 @@ impl Planner for Exact {
             alternatives: best.runners_up,
             stop,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_assignment_of_each_orbit_is_listed() {
+        // A square's quarter turn maps vertex k to k + 1: the 24 assignments of 4 robots fall
+        // into 6 orbits of 4, and each orbit has one least member.
+        let image = [1, 2, 3, 0];
+        let perms = choices::permutations(4, usize::MAX);
+        let least: Vec<&Vec<usize>> = perms.iter().filter(|p| least_of_orbit(p, &image)).collect();
+        assert_eq!(least.len(), 6);
+        for p in &perms {
+            let orbit: Vec<Vec<usize>> = (0..4)
+                .scan(p.to_vec(), |q, _| {
+                    let out = q.clone();
+                    q.iter_mut().for_each(|v| *v = image[*v]);
+                    Some(out)
+                })
+                .collect();
+            assert_eq!(orbit.iter().filter(|q| least.contains(q)).count(), 1);
+        }
     }
 }
