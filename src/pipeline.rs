@@ -4,8 +4,10 @@
 
 use crate::field;
 use crate::plan::instance::Instance;
+use crate::plan::synthesis::SplitOrder;
 use crate::plan::{
-    build_plan, compact, precheck, Candidate, Plan, PlanError, Planner, MAX_PLAN_ROBOT_STEPS,
+    build_plan, compact, continuous, precheck, Candidate, Plan, PlanError, Planner,
+    MAX_PLAN_ROBOT_STEPS,
 };
 use crate::problem::{Problem, EXACT_TOLERANCE_MM};
 use crate::sim::Trajectory;
@@ -174,44 +176,79 @@ fn solve_with_room(
             ..cand.clone()
         });
     }
-    let mut reports: Vec<(usize, Report)> = options
-        .iter()
-        .enumerate()
-        .map(|(k, option)| {
-            (
-                k,
-                whole_steps(problem, &inst, name, option, false, ms(&clock)),
-            )
-        })
-        .collect();
-    // Best first (a selection: `better` has a tolerance, so it is no total order); ties keep
-    // the planner's order.
-    for i in 0..reports.len() {
-        let mut best = i;
-        for j in i + 1..reports.len() {
-            if better(&reports[j].1, &reports[best].1) {
-                best = j;
-            }
-        }
-        reports[i..=best].rotate_right(1);
+    // Variants with whole tumble legs, ranked and shortened on their own, so they never take
+    // an original's place.
+    let originals = options.len();
+    if planner.whole_tumble_legs() && cand.choice.leg_boxes.is_none() {
+        let whole: Vec<Candidate> = options
+            .iter()
+            .flat_map(|o| {
+                continuous::with_whole_tumble_legs(&inst, &o.choice, &o.continuous)
+                    .into_iter()
+                    .map(|c| Candidate {
+                        continuous: c,
+                        ..o.clone()
+                    })
+            })
+            .collect();
+        options.extend(whole);
     }
-    // The best few, shortened where a shorter schedule with the same (A, B) verifies.
-    for (k, report) in reports.iter_mut().take(planner.shortened()) {
-        if report.status.verified() {
-            let shorter = whole_steps(problem, &inst, name, &options[*k], true, ms(&clock));
-            if shorter.status == report.status && shorter.steps() < report.steps() {
-                *report = shorter;
+    // Each group in whole steps with either way of splitting legs (planners that take the
+    // variants: the search that shortens them is greedy).
+    let splits: &[SplitOrder] = if planner.whole_tumble_legs() {
+        &[SplitOrder::Mirror, SplitOrder::LeastTurn]
+    } else {
+        &[SplitOrder::Mirror]
+    };
+    let groups = [0..originals, originals..options.len()];
+    let mut reports: Vec<(usize, Report)> = Vec::with_capacity(options.len() * splits.len());
+    for (group, &split) in groups
+        .iter()
+        .flat_map(|g| splits.iter().map(move |s| (g, s)))
+    {
+        let mut ranked: Vec<(usize, Report)> = group
+            .clone()
+            .map(|k| {
+                let report =
+                    whole_steps(problem, &inst, name, &options[k], split, false, ms(&clock));
+                (k, report)
+            })
+            .collect();
+        // Best first (a selection: `better` has a tolerance, so it is no total order); ties
+        // keep the planner's order.
+        for i in 0..ranked.len() {
+            let mut best = i;
+            for j in i + 1..ranked.len() {
+                if better(&ranked[j].1, &ranked[best].1) {
+                    best = j;
+                }
+            }
+            ranked[i..=best].rotate_right(1);
+        }
+        // The best few, shortened where a shorter schedule with the same (A, B) verifies.
+        for (k, report) in ranked.iter_mut().take(planner.shortened()) {
+            if report.status.verified() {
+                let shorter =
+                    whole_steps(problem, &inst, name, &options[*k], split, true, ms(&clock));
+                if shorter.status == report.status && shorter.steps() < report.steps() {
+                    *report = shorter;
+                }
             }
         }
+        reports.extend(ranked);
     }
     let (k, mut report) = reports
         .into_iter()
         .reduce(|a, b| if better(&b.1, &a.1) { b } else { a })
         .expect("the planner's own choice");
-    if k > 0 {
+    if k >= originals {
+        report
+            .notes
+            .push("a variant with whole tumble legs made the best whole-step plan".into());
+    } else if k > 0 {
         report.notes.push(format!(
             "runner-up {k} of {} in the continuous model made the best whole-step plan",
-            options.len() - 1
+            originals - 1
         ));
     }
     report.solve_ms = ms(&clock);
@@ -302,13 +339,24 @@ fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements) {
         passed && field::coil_schedule(s, plan.heading_deg, &settings, &problem.coils).is_ok()
     };
     let fits = FITS_PER_STEP * plan.schedule.len();
-    let first = compact::shorten(&plain, &plan.schedule, fits, &mut accept);
-    let mut best = first.schedule;
+    // Both move orders (the search is greedy, and either can end shorter); the shorter wins.
+    let mut best: Option<crate::motion::Schedule> = None;
+    let mut cut_by_refusals = false;
+    for order in [compact::Order::DropsFirst, compact::Order::MergesFirst] {
+        let found = compact::shorten(&plain, &plan.schedule, order, fits, &mut accept);
+        cut_by_refusals |= found.cut_by_refusals;
+        if let Some(s) = found.schedule {
+            if best.as_ref().is_none_or(|b| s.len() < b.len()) {
+                best = Some(s);
+            }
+        }
+    }
     let n = plan.robots.len();
     let pair_work = plan.schedule.len() * n * n.saturating_sub(1) / 2;
-    if first.cut_by_refusals && pair_work <= compact::MAX_ROOM_WORK {
+    if cut_by_refusals && pair_work <= compact::MAX_ROOM_WORK {
         let from = best.as_ref().unwrap_or(&plan.schedule);
-        if let Some(s) = compact::shorten(&with_room, from, fits, &mut accept).schedule {
+        let order = compact::Order::DropsFirst;
+        if let Some(s) = compact::shorten(&with_room, from, order, fits, &mut accept).schedule {
             best = Some(s);
         }
     }
@@ -336,10 +384,11 @@ fn whole_steps(
     inst: &Instance,
     name: &str,
     cand: &Candidate,
+    split: SplitOrder,
     shorten_steps: bool,
     solve_ms: f64,
 ) -> Report {
-    let mut plan = match build_plan(inst, cand) {
+    let mut plan = match build_plan(inst, cand, split) {
         Ok(p) => p,
         Err(e) => return Report::failed(&problem.name, name, e, solve_ms),
     };

@@ -484,3 +484,25 @@ fn robots_passing_each_other_count_their_detour_in_the_bound() {
         assert!(r.duration_s() >= lb - 1e-9);
     }
 }
+
+#[test]
+fn designed_starts_take_whole_tumble_legs_in_one_run() {
+    // triangle: the continuous optimum tumbles 6.42 units, which in whole steps is two runs
+    // and a turn between them; with the tumble leg made whole (6 along the same line) the
+    // starts absorb the difference and the tumbles are one run.
+    for name in ["exact", "relaxed"] {
+        let r = solve("triangle.toml", name);
+        check_solved(&r, "triangle.toml");
+        let steps = &r.plan.as_ref().unwrap().schedule.steps;
+        let tumbles: Vec<usize> = (0..steps.len())
+            .filter(|&k| matches!(steps[k].primitive, Primitive::Tumble { .. }))
+            .collect();
+        assert!(!tumbles.is_empty());
+        assert_eq!(
+            tumbles.last().unwrap() - tumbles[0] + 1,
+            tumbles.len(),
+            "{name}: the tumbles are one run"
+        );
+        assert!(r.steps() <= 16, "{name}: {} steps", r.steps());
+    }
+}

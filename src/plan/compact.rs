@@ -403,13 +403,48 @@ const MAX_MOVED_STEPS: usize = 6;
 
 /// Shapes one primitive shorter than `prims`, each with the variables that remain (a warm
 /// start): without one of its turns, without the last tumble of one of its runs, or without
-/// the last pivot step of one of its walks; then with a turn replaced by up to
+/// the last pivot step of one of its walks; with a turn merged into the sweep of a pivot step
+/// beside it; then with a turn replaced by up to
 /// [`MAX_MOVED_STEPS`] pivot steps moved from the start or the end of a walk (as they were,
 /// or with ends or sweep signs swapped), so that they aim what follows.
-fn shorter(prims: &[Prim], z: &[f64]) -> Vec<(Vec<Prim>, Vec<f64>)> {
+fn shorter(prims: &[Prim], z: &[f64], goal: &Goal, order: Order) -> Vec<(Vec<Prim>, Vec<f64>)> {
     let all = items(prims, z);
     let is_turn = |j: usize| matches!(prims[j], Prim::Turn);
     let is_pivot = |j: usize| matches!(prims[j], Prim::Pivot { .. });
+    // A turn merged into the pivot step before or after it: the heading after the pair is
+    // the same, and A moves by at most sin(delta / 2), so the refit starts close.
+    let (lo, hi) = (
+        goal.sweep_min_deg.to_radians(),
+        goal.sweep_max_deg.to_radians(),
+    );
+    let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+    let mut merged: Vec<(Vec<Prim>, Vec<f64>)> = Vec::new();
+    for j in (0..prims.len()).filter(|&j| is_turn(j)) {
+        let delta = all[j].1.unwrap_or(0.0);
+        for k in [j.wrapping_sub(1), j + 1] {
+            let Some(&(Prim::Pivot { end, sign }, Some(zk))) = all.get(k) else {
+                continue;
+            };
+            let sweep = sign * (mid + half * zk.sin()) + delta;
+            let sweep = (sweep + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
+            let x = if half > 0.0 {
+                ((sweep.abs().clamp(lo, hi) - mid) / half).clamp(-1.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut v = all.clone();
+            v[k] = (
+                Prim::Pivot {
+                    end,
+                    sign: if sweep < 0.0 { -1.0 } else { 1.0 },
+                },
+                Some(x.asin()),
+            );
+            v.remove(j);
+            merged.push(unzip(v));
+        }
+    }
     let mut cut = Vec::new();
     for j in 0..prims.len() {
         let last_of_block = j + 1 == prims.len()
@@ -428,6 +463,13 @@ fn shorter(prims: &[Prim], z: &[f64]) -> Vec<(Vec<Prim>, Vec<f64>)> {
             unzip(v)
         })
         .collect();
+    match order {
+        Order::DropsFirst => out.extend(merged),
+        Order::MergesFirst => {
+            merged.append(&mut out);
+            out = merged;
+        }
+    }
     // Walks: maximal runs of pivot steps [from, to).
     let mut walks = Vec::new();
     let mut j = 0;
@@ -534,16 +576,28 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal) -> Option<Vec<f64>> {
     small(&z).then_some(z)
 }
 
+/// Which moves of a round [`shorten`] tries first. The search takes the first move that fits
+/// and is accepted, so the order can lead it to different ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Order {
+    /// Dropping a primitive before merging a turn into a pivot step.
+    DropsFirst,
+    /// Merging a turn into a pivot step before dropping a primitive.
+    MergesFirst,
+}
+
 /// Schedules that fit but are refused (each costs the caller a verification) before the
 /// search gives up.
 const MAX_REFUSED: usize = 4;
 
 /// Shorten `schedule` (which makes `goal`) one primitive at a time, while a shorter shape
-/// refits exactly and `accept` takes its schedule; at most `max_fits` refits and
+/// refits exactly and `accept` takes its schedule, trying each round's moves in `order`; at
+/// most `max_fits` refits and
 /// [`MAX_REFUSED`] refused schedules.
 pub fn shorten(
     goal: &Goal,
     schedule: &Schedule,
+    order: Order,
     max_fits: usize,
     accept: &mut dyn FnMut(&Schedule) -> bool,
 ) -> Shortened {
@@ -557,7 +611,7 @@ pub fn shorten(
     let (mut prims, mut z) = from_schedule(schedule, goal);
     let (mut fits, mut refused) = (0, 0);
     'rounds: loop {
-        for (p, v) in shorter(&prims, &z) {
+        for (p, v) in shorter(&prims, &z, goal, order) {
             if fits >= max_fits || refused >= MAX_REFUSED {
                 out.cut_by_refusals = refused >= MAX_REFUSED;
                 break 'rounds;
@@ -632,7 +686,7 @@ mod tests {
             step_s: 0.5,
             room: None,
         };
-        let short = shorten(&goal, &s, 100, &mut |_| true)
+        let short = shorten(&goal, &s, Order::DropsFirst, 100, &mut |_| true)
             .schedule
             .expect("a shorter schedule");
         assert!(short.len() < s.len(), "{} steps", short.len());

@@ -191,6 +191,17 @@ struct Model<'a> {
     /// With a final place: which tumble legs before the last may carry the robots (see
     /// [`Carry`]).
     carry: Carry,
+    /// Legs held to a rule: (leg, rule).
+    fixed_legs: &'a [(usize, LegRule)],
+}
+
+/// What a leg of a whole-step variant must be.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum LegRule {
+    /// Exactly this displacement.
+    Fixed(Point),
+    /// Any non-negative multiple of this unit vector.
+    Along(Point),
 }
 
 impl Model<'_> {
@@ -218,6 +229,19 @@ impl Model<'_> {
             e: prog.add_vars(2 * n),
         };
         let w_a = inst.pivot_cost();
+        for &(k, rule) in self.fixed_legs {
+            let (leg, _) = v.legs[k];
+            match rule {
+                LegRule::Fixed(d) => {
+                    prog.eq(lin(&[(leg, 1.0)]), d.x);
+                    prog.eq(lin(&[(leg + 1, 1.0)]), d.y);
+                }
+                LegRule::Along(u) => {
+                    prog.eq(lin(&[(leg, -u.y), (leg + 1, u.x)]), 0.0);
+                    prog.ge(lin(&[(leg, u.x), (leg + 1, u.y)]), 0.0);
+                }
+            }
+        }
         for (k, &(d, t)) in v.legs.iter().enumerate() {
             prog.norm_le(
                 (lin(&[(t, 1.0)]), 0.0),
@@ -623,6 +647,7 @@ pub fn min_error(
         inst,
         choice,
         carry: Carry::Free,
+        fixed_legs: &[],
     };
     let (mut first, mut state) = model.solve_stage(Stage::Error, Linearisation::default())?;
     // A pose linearised at an arbitrary direction: with a symmetric pattern, try the
@@ -698,6 +723,7 @@ pub fn min_time(
         inst,
         choice,
         carry,
+        fixed_legs: &[],
     };
     let (mut out, _) = model(Carry::Free).solve_stage(Stage::Time { error_sq }, state.clone())?;
     // Where the pattern stands before the carrying tumbles must be inside its centre range:
@@ -712,11 +738,155 @@ pub fn min_time(
         }
     }
     if error_sq <= EXACT_ERROR_SQ {
-        polish(inst, choice, &mut out);
+        polish(inst, choice, &mut out, &[]);
         out.errors.iter_mut().for_each(|e| *e = Point::zeros());
         out.error_sq = 0.0;
     }
     Ok(out)
+}
+
+/// `sol` again with its tumble legs made whole, the other legs and the pose re-solved for the
+/// least time within `sol`'s error. A tumble leg of whole length along a heading the schedule
+/// already has is one run of tumbles without a turn; one of fractional length needs two runs
+/// and a change of heading between them. Variants: each leg along its own direction, or
+/// aimed (along the heading the walk before it leaves, or the initial heading before any
+/// walk), with its length rounded up or to the nearest whole. The variants that solve,
+/// without repeats.
+pub fn with_whole_tumble_legs(
+    inst: &Instance,
+    choice: &Choice,
+    sol: &Continuous,
+) -> Vec<Continuous> {
+    // Shorter than this, a leg is solver noise and made empty.
+    const NOISE: f64 = 1e-4;
+    let w = inst.pivot_cost();
+    let lim = inst.limits;
+    // The heading line (unit vector, either sense) where the walk leg `k` leaves the robots:
+    // its steps swing the heading between the two sides of its normal by half its sweep.
+    // Half the sweep of the whole-step walk of `d`.
+    let walk_half = |d: Point| -> f64 {
+        let len = d.norm();
+        let m = (len * w - 1e-9).ceil().max(1.0);
+        let half = (len / m).min(1.0).asin().to_degrees();
+        half.clamp(lim.sweep_min_deg / 2.0, lim.sweep_max_deg / 2.0)
+    };
+    let walk_end = |d: Point| -> [Point; 2] {
+        let half = walk_half(d);
+        let normal = crate::sim::rotate(d / d.norm(), 90.0);
+        [
+            crate::sim::rotate(normal, half),
+            crate::sim::rotate(normal, -half),
+        ]
+    };
+    // The closest to `along` of the unit vectors `lines`, either sense.
+    let nearest_of = |lines: Vec<Point>, along: Point| {
+        lines
+            .into_iter()
+            .map(|u| if u.dot(&along) < 0.0 { -u } else { u })
+            .max_by(|a, b| a.dot(&along).total_cmp(&b.dot(&along)))
+            .expect("a heading")
+    };
+    let mut plans: Vec<Vec<(usize, LegRule)>> = Vec::new();
+    // The first walk: along its own direction (0), or half a sweep to one side (+1, -1) of
+    // the initial heading's normal; tumble legs along their own directions or aimed.
+    let aims = [0.0, 1.0, -1.0]
+        .into_iter()
+        .flat_map(|side| [(side, false), (side, true)]);
+    for (walk_side, aimed) in aims {
+        for up in [true, false] {
+            let mut fixed = Vec::new();
+            let mut before: Option<Point> = None; // the last walk leg that moves
+            for (k, leg) in sol.legs.iter().enumerate() {
+                let len = leg.d.norm();
+                if leg.walk {
+                    // The variant keeps the solution's legs: no walk where it had none.
+                    if len <= NOISE {
+                        fixed.push((k, LegRule::Fixed(Point::zeros())));
+                    } else {
+                        // The first walk starts from the initial heading line (tumbles before
+                        // it, aimed, keep it): it goes across it, half a sweep off.
+                        if walk_side != 0.0 && before.is_none() {
+                            let normal = crate::sim::rotate(
+                                crate::sim::heading_vector(inst.heading_deg),
+                                90.0,
+                            );
+                            let line = crate::sim::rotate(normal, walk_side * walk_half(leg.d));
+                            fixed.push((k, LegRule::Along(nearest_of(vec![line], leg.d / len))));
+                        }
+                        before = Some(leg.d);
+                    }
+                    continue;
+                }
+                if len <= NOISE {
+                    fixed.push((k, LegRule::Fixed(Point::zeros())));
+                    continue;
+                }
+                let along = leg.d / len;
+                let dir = if aimed {
+                    let lines = match before {
+                        Some(walk) => walk_end(walk).to_vec(),
+                        None => vec![crate::sim::heading_vector(inst.heading_deg)],
+                    };
+                    nearest_of(lines, along)
+                } else {
+                    along
+                };
+                let reach = leg.d.dot(&dir).max(0.0);
+                let whole = if up { reach.ceil() } else { reach.round() };
+                fixed.push((k, LegRule::Fixed(dir * whole)));
+            }
+            let same = |a: &Vec<(usize, LegRule)>| a == &fixed;
+            let unchanged = fixed.iter().all(|&(k, rule)| match rule {
+                LegRule::Fixed(d) => (sol.legs[k].d - d).norm() <= 1e-9,
+                LegRule::Along(_) => false,
+            });
+            if !unchanged && !plans.iter().any(same) {
+                plans.push(fixed);
+            }
+        }
+    }
+    plans
+        .iter()
+        .filter_map(|fixed| solve_with_fixed_legs(inst, choice, sol.error_sq, fixed))
+        .collect()
+}
+
+/// The least-time solution with the legs `fixed` (leg, d) within squared error `error_sq`;
+/// `None` when it does not solve or forms the pattern outside its centre range.
+fn solve_with_fixed_legs(
+    inst: &Instance,
+    choice: &Choice,
+    error_sq: f64,
+    fixed: &[(usize, LegRule)],
+) -> Option<Continuous> {
+    let model = Model {
+        inst,
+        choice,
+        carry: Carry::Free,
+        fixed_legs: fixed,
+    };
+    let (mut alt, _) = model
+        .solve_stage(Stage::Time { error_sq }, Linearisation::default())
+        .ok()?;
+    if inst
+        .formation_centre
+        .is_some_and(|fc| !formed_inside(&alt, &choice.robots, fc))
+    {
+        return None;
+    }
+    let mut legs = Vec::new();
+    for &(k, rule) in fixed {
+        if let LegRule::Fixed(d) = rule {
+            alt.legs[k].d = d;
+            legs.push(k);
+        }
+    }
+    if error_sq <= EXACT_ERROR_SQ {
+        polish(inst, choice, &mut alt, &legs);
+        alt.errors.iter_mut().for_each(|e| *e = Point::zeros());
+        alt.error_sq = 0.0;
+    }
+    Some(alt)
 }
 
 /// Whether the robots' centroid where the whole-step plan forms the pattern lies in `range`:
@@ -742,7 +912,7 @@ const POLISH_ROUNDS: usize = 2;
 /// Remove the interior-point solver's residual (about 1e-8 relative) from an exact solution, so
 /// the targets are met to rounding: designed starts absorb it directly; otherwise the last
 /// walk and tumble legs and the free pose take the least-norm correction (SVD).
-fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous) {
+fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous, fixed: &[usize]) {
     let robots = &choice.robots;
     let n = robots.len();
     for _ in 0..POLISH_ROUNDS {
@@ -757,7 +927,9 @@ fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous) {
         }
         let residual = out.residuals(robots);
         let walk = out.legs.iter().rposition(|l| l.walk && l.d.norm() > 1e-9);
-        let tumble = out.legs.iter().rposition(|l| !l.walk && l.d.norm() > 1e-9);
+        let tumble = (0..out.legs.len())
+            .rev()
+            .find(|&k| !out.legs[k].walk && out.legs[k].d.norm() > 1e-9 && !fixed.contains(&k));
         // Unknowns: dA (2), dB (2), dc (one per free centre axis), dm (2, if free).
         let c_axes: Vec<usize> = [inst.centre.x, inst.centre.y]
             .iter()

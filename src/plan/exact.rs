@@ -244,6 +244,10 @@ impl Planner for Exact {
         1 + self.runners_up
     }
 
+    fn whole_tumble_legs(&self) -> bool {
+        true
+    }
+
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
         if inst.n() > self.max_robots {
             return Err(PlanError::TooLarge(format!(

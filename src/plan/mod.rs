@@ -96,6 +96,13 @@ pub trait Planner: Sync {
     fn shortened(&self) -> usize {
         1
     }
+
+    /// Whether the pipeline also tries the planner's continuous solutions with whole tumble
+    /// legs ([`continuous::with_whole_tumble_legs`]): planners whose solutions come from the
+    /// continuous model. Default false.
+    fn whole_tumble_legs(&self) -> bool {
+        false
+    }
 }
 
 /// Most robot-steps (robots x primitives) of a plan that is verified and exported; larger plans
@@ -171,13 +178,18 @@ pub(crate) fn ignores_obstacles(problem: &crate::problem::Problem) -> Option<Str
 
 /// Turn a candidate into whole steps, leg by leg: pivot walks around the forbidden discs of
 /// robot pairs, tumbles split over at most two headings.
-pub fn build_plan(inst: &Instance, cand: &Candidate) -> Result<Plan, PlanError> {
+pub fn build_plan(
+    inst: &Instance,
+    cand: &Candidate,
+    split: synthesis::SplitOrder,
+) -> Result<Plan, PlanError> {
     let robots = &cand.choice.robots;
     let cont = &cand.continuous;
     let seps: Vec<f64> = robots.iter().map(|r| r.primary_separation()).collect();
     let tumbles: Vec<f64> = robots.iter().map(|r| r.tumble_length).collect();
     let margins: Vec<f64> = robots.iter().map(|r| inst.margin(r)).collect();
     let mut builder = synthesis::Builder::new(inst, &seps, &tumbles, &cont.starts, margins);
+    builder.split = split;
     // Legs far shorter than a step are solver noise or not worth their turns (a split tumble of
     // almost nothing is a round trip of two whole tumbles): fold each into the longest leg of
     // its kind. Walk legs under 0.02 and tumble legs under 0.05 unit robots are folded; a net

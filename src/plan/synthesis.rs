@@ -45,6 +45,18 @@ pub struct Builder<'a> {
     dt: f64,
     /// The free region the current leg must stay in, if any.
     pub region: Option<super::regions::Box2>,
+    /// How a leg split over two directions picks its first run.
+    pub split: SplitOrder,
+}
+
+/// Which of the ways to split a leg over two directions is tried first. The shape search
+/// that shortens a schedule is greedy, so either can end shorter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SplitOrder {
+    /// The mirror solutions in turn, the longer run first.
+    Mirror,
+    /// The first run that needs the least turn of the heading.
+    LeastTurn,
 }
 
 /// Why a displacement could not be turned into steps.
@@ -91,6 +103,7 @@ impl<'a> Builder<'a> {
             b: Point::zeros(),
             dt: 1.0 / inst.limits.step_rate_hz,
             region: None,
+            split: SplitOrder::Mirror,
         }
     }
 
@@ -139,24 +152,36 @@ impl<'a> Builder<'a> {
         self.schedule.push(p, self.dt);
     }
 
-    /// A walk of `m` steps with sweep `theta` (> 0) moving along `dir` (unit vector).
-    fn walk(&mut self, dir: Point, theta: f64, m: usize) -> Result<(), SynthesisError> {
+    /// The walk along `dir` with sweep `theta` that needs the least turn first: (first end,
+    /// sweep sign, direction offset from the heading).
+    fn walk_variant(&self, dir: Point, theta: f64) -> (PivotEnd, f64, f64) {
         let base = angle_of(dir);
-        // (first end, sweep sign, direction offset from the heading).
         let variants = [
             (PivotEnd::S, 1.0, 90.0 + theta / 2.0),
             (PivotEnd::S, -1.0, -90.0 - theta / 2.0),
             (PivotEnd::N, 1.0, -90.0 + theta / 2.0),
             (PivotEnd::N, -1.0, 90.0 - theta / 2.0),
         ];
-        let (end, sign, offset) = variants
+        variants
             .into_iter()
             .min_by(|x, y| {
                 let tx = wrap_deg(base - x.2 - self.heading).abs();
                 let ty = wrap_deg(base - y.2 - self.heading).abs();
                 tx.total_cmp(&ty)
             })
-            .expect("four variants");
+            .expect("four variants")
+    }
+
+    /// How far (deg) the heading turns before a walk along `dir` with sweep `theta`.
+    fn walk_turn(&self, dir: Point, theta: f64) -> f64 {
+        let (_, _, offset) = self.walk_variant(dir, theta);
+        wrap_deg(angle_of(dir) - offset - self.heading).abs()
+    }
+
+    /// A walk of `m` steps with sweep `theta` (> 0) moving along `dir` (unit vector).
+    fn walk(&mut self, dir: Point, theta: f64, m: usize) -> Result<(), SynthesisError> {
+        let base = angle_of(dir);
+        let (end, sign, offset) = self.walk_variant(dir, theta);
         self.room_for(m as f64, "a pivot walk")?;
         self.turn_to(base - offset)?;
         let (mut e, mut sweep) = (end, sign * theta);
@@ -249,17 +274,26 @@ impl<'a> Builder<'a> {
 
     /// Runs of `m1` moves along u1 and `m2` along u2 (each of length `unit`), alternating in
     /// chunks so the path strays little from the chord: the fewest chunks (fewest turns) whose
-    /// corners all pass `ok`, trying both mirror solutions; `None` when none does.
+    /// corners all pass `ok`, trying both mirror solutions, each from either direction, in the
+    /// order of `turn` (how far the heading must turn for a first run along a direction);
+    /// `None` when none does.
     fn plan_split(
         d: Point,
         m1: usize,
         m2: usize,
         unit: f64,
         ok: impl Fn(Point, Point) -> bool,
+        turn: Option<&dyn Fn(Point) -> f64>,
     ) -> Option<Vec<(Point, usize)>> {
-        let options = Self::split_options(d, m1 as f64 * unit, m2 as f64 * unit);
+        let mirrors = Self::split_options(d, m1 as f64 * unit, m2 as f64 * unit);
+        let mut options: Vec<(Point, usize, Point, usize)> =
+            mirrors.iter().map(|&(u1, u2)| (u1, m1, u2, m2)).collect();
+        if let Some(turn) = turn {
+            options.extend(mirrors.iter().map(|&(u1, u2)| (u2, m2, u1, m1)));
+            options.sort_by(|a, b| turn(a.0).total_cmp(&turn(b.0)));
+        }
         for chunk in (1..=m1.max(1)).rev() {
-            for (u1, u2) in options {
+            for &(u1, m1, u2, m2) in &options {
                 let mut runs = Vec::new();
                 let (mut left1, mut left2) = (m1, m2);
                 while left1 + left2 > 0 {
@@ -327,9 +361,15 @@ impl<'a> Builder<'a> {
         let (m1, m2) = (total.div_ceil(2), total / 2);
         let theta = 2.0 * c.min(1.0).asin().to_degrees();
         let (a0, b0) = (self.a, self.b);
-        let runs = Self::plan_split(d, m1, m2, c, |from, to| {
-            self.run_ok((a0 + from, b0), (a0 + to, b0))
-        })
+        let walk_turn = |u: Point| self.walk_turn(u, theta);
+        let runs = Self::plan_split(
+            d,
+            m1,
+            m2,
+            c,
+            |from, to| self.run_ok((a0 + from, b0), (a0 + to, b0)),
+            (self.split == SplitOrder::LeastTurn).then_some(&walk_turn as &dyn Fn(Point) -> f64),
+        )
         .unwrap_or_else(|| Self::plain_split(d, m1, m2, c));
         for (u, k) in runs {
             self.walk(u, theta, k)?;
@@ -358,9 +398,18 @@ impl<'a> Builder<'a> {
         let total = (len.ceil() as usize).max(2);
         let (m1, m2) = (total.div_ceil(2), total / 2);
         let (a0, b0) = (self.a, self.b);
-        let runs = match Self::plan_split(d, m1, m2, 1.0, |from, to| {
-            self.run_ok((a0, b0 + from), (a0, b0 + to))
-        }) {
+        let tumble_turn = |u: Point| {
+            let off = wrap_deg(angle_of(u) - self.heading).abs();
+            off.min(180.0 - off)
+        };
+        let runs = match Self::plan_split(
+            d,
+            m1,
+            m2,
+            1.0,
+            |from, to| self.run_ok((a0, b0 + from), (a0, b0 + to)),
+            (self.split == SplitOrder::LeastTurn).then_some(&tumble_turn as &dyn Fn(Point) -> f64),
+        ) {
             Some(runs) => runs,
             // Overshoot when the region allows: through a channel that takes the robots deeper
             // into the region beyond, away from the obstacles' edges.

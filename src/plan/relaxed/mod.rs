@@ -88,6 +88,10 @@ impl Planner for Relaxed {
         super::ignores_obstacles(problem)
     }
 
+    fn whole_tumble_legs(&self) -> bool {
+        true
+    }
+
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
         let n = inst.n();
         let open = open_slots(inst);
