@@ -2,8 +2,9 @@
 //! become explicit fixed targets. They are exactly reachable by construction, so every pattern
 //! planner must reach them within 1e-6 mm of the file's targets.
 //!
-//! A dozen run in every `cargo test`; `MAGSWARM_PLANTED=300 cargo test --release -- --ignored
-//! planted` runs more and prints how `exact`'s durations compare with the planted ones.
+//! `exact` must never be longer than the planted schedule. A dozen run in every `cargo test`;
+//! `MAGSWARM_PLANTED=300 cargo test --release -- --ignored planted` runs more and prints how
+//! `exact`'s durations compare with the planted ones.
 
 use magswarm::motion::{PivotEnd, Primitive, Schedule, TumbleSense};
 use magswarm::pipeline::{self, Status};
@@ -138,6 +139,11 @@ fn run(count: usize, seed: u64) -> (usize, Vec<f64>, Vec<f64>) {
             }
             if name == "exact" {
                 assert!(r.lower_bound_s.is_some(), "exact proves a bound\n{toml}");
+                assert!(
+                    r.duration_s() <= planted_s + 1e-9,
+                    "exact: {} s, longer than the planted {planted_s} s\n{toml}",
+                    r.duration_s()
+                );
                 ratios.push(r.duration_s() / planted_s);
                 bounds.push(r.lower_bound_s.unwrap_or(0.0) / planted_s);
             }

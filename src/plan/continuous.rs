@@ -750,8 +750,9 @@ pub fn min_time(
 /// already has is one run of tumbles without a turn; one of fractional length needs two runs
 /// and a change of heading between them. Variants: each leg along its own direction, or
 /// aimed (along the heading the walk before it leaves, or the initial heading before any
-/// walk), with its length rounded up or to the nearest whole. The variants that solve,
-/// without repeats.
+/// walk), with its length rounded up or to the nearest whole; the first walk along its own
+/// direction or aimed across the initial heading; and all the tumbling moved before the walks.
+/// The variants that solve, without repeats.
 pub fn with_whole_tumble_legs(
     inst: &Instance,
     choice: &Choice,
@@ -787,62 +788,83 @@ pub fn with_whole_tumble_legs(
             .expect("a heading")
     };
     let mut plans: Vec<Vec<(usize, LegRule)>> = Vec::new();
+    // The solution's legs, and all its tumbling moved before the walks (from the initial
+    // heading, whose line it may take without a turn).
+    let mut first = sol.legs.clone();
+    let tumbling: Point = first.iter().filter(|l| !l.walk).map(|l| l.d).sum();
+    for (k, leg) in first.iter_mut().enumerate() {
+        if !leg.walk {
+            leg.d = if k == 0 { tumbling } else { Point::zeros() };
+        }
+    }
     // The first walk: along its own direction (0), or half a sweep to one side (+1, -1) of
-    // the initial heading's normal; tumble legs along their own directions or aimed.
-    let aims = [0.0, 1.0, -1.0]
-        .into_iter()
-        .flat_map(|side| [(side, false), (side, true)]);
-    for (walk_side, aimed) in aims {
+    // the initial heading's normal; tumble legs along their own directions or aimed; their
+    // lengths rounded up (Some(true)), to the nearest (Some(false)), or kept (None).
+    let mut rules: Vec<(&[Leg], f64, bool, Option<bool>)> = Vec::new();
+    for side in [0.0, 1.0, -1.0] {
+        for aimed in [false, true] {
+            for up in [true, false] {
+                rules.push((&sol.legs, side, aimed, Some(up)));
+            }
+        }
+    }
+    rules.push((&first, 0.0, false, None));
+    for aimed in [false, true] {
         for up in [true, false] {
-            let mut fixed = Vec::new();
-            let mut before: Option<Point> = None; // the last walk leg that moves
-            for (k, leg) in sol.legs.iter().enumerate() {
-                let len = leg.d.norm();
-                if leg.walk {
-                    // The variant keeps the solution's legs: no walk where it had none.
-                    if len <= NOISE {
-                        fixed.push((k, LegRule::Fixed(Point::zeros())));
-                    } else {
-                        // The first walk starts from the initial heading line (tumbles before
-                        // it, aimed, keep it): it goes across it, half a sweep off.
-                        if walk_side != 0.0 && before.is_none() {
-                            let normal = crate::sim::rotate(
-                                crate::sim::heading_vector(inst.heading_deg),
-                                90.0,
-                            );
-                            let line = crate::sim::rotate(normal, walk_side * walk_half(leg.d));
-                            fixed.push((k, LegRule::Along(nearest_of(vec![line], leg.d / len))));
-                        }
-                        before = Some(leg.d);
-                    }
-                    continue;
-                }
+            rules.push((&first, 0.0, aimed, Some(up)));
+        }
+    }
+    for (legs, walk_side, aimed, whole) in rules {
+        let mut fixed = Vec::new();
+        let mut before: Option<Point> = None; // the last walk leg that moves
+        for (k, leg) in legs.iter().enumerate() {
+            let len = leg.d.norm();
+            if leg.walk {
+                // The variant keeps the solution's legs: no walk where it had none.
                 if len <= NOISE {
                     fixed.push((k, LegRule::Fixed(Point::zeros())));
-                    continue;
-                }
-                let along = leg.d / len;
-                let dir = if aimed {
-                    let lines = match before {
-                        Some(walk) => walk_end(walk).to_vec(),
-                        None => vec![crate::sim::heading_vector(inst.heading_deg)],
-                    };
-                    nearest_of(lines, along)
                 } else {
-                    along
+                    // The first walk starts from the initial heading line (tumbles before
+                    // it, aimed, keep it): it goes across it, half a sweep off.
+                    if walk_side != 0.0 && before.is_none() {
+                        let normal =
+                            crate::sim::rotate(crate::sim::heading_vector(inst.heading_deg), 90.0);
+                        let line = crate::sim::rotate(normal, walk_side * walk_half(leg.d));
+                        fixed.push((k, LegRule::Along(nearest_of(vec![line], leg.d / len))));
+                    }
+                    before = Some(leg.d);
+                }
+                continue;
+            }
+            if len <= NOISE {
+                fixed.push((k, LegRule::Fixed(Point::zeros())));
+                continue;
+            }
+            let along = leg.d / len;
+            let dir = if aimed {
+                let lines = match before {
+                    Some(walk) => walk_end(walk).to_vec(),
+                    None => vec![crate::sim::heading_vector(inst.heading_deg)],
                 };
-                let reach = leg.d.dot(&dir).max(0.0);
-                let whole = if up { reach.ceil() } else { reach.round() };
-                fixed.push((k, LegRule::Fixed(dir * whole)));
-            }
-            let same = |a: &Vec<(usize, LegRule)>| a == &fixed;
-            let unchanged = fixed.iter().all(|&(k, rule)| match rule {
-                LegRule::Fixed(d) => (sol.legs[k].d - d).norm() <= 1e-9,
-                LegRule::Along(_) => false,
-            });
-            if !unchanged && !plans.iter().any(same) {
-                plans.push(fixed);
-            }
+                nearest_of(lines, along)
+            } else {
+                along
+            };
+            let reach = leg.d.dot(&dir).max(0.0);
+            let length = match whole {
+                Some(true) => reach.ceil(),
+                Some(false) => reach.round(),
+                None => reach,
+            };
+            fixed.push((k, LegRule::Fixed(dir * length)));
+        }
+        let same = |a: &Vec<(usize, LegRule)>| a == &fixed;
+        let unchanged = fixed.iter().all(|&(k, rule)| match rule {
+            LegRule::Fixed(d) => (sol.legs[k].d - d).norm() <= 1e-9,
+            LegRule::Along(_) => false,
+        });
+        if !unchanged && !plans.iter().any(same) {
+            plans.push(fixed);
         }
     }
     plans
