@@ -176,14 +176,14 @@ fn solve_with_room(
             ..cand.clone()
         });
     }
-    // Variants with whole tumble legs, ranked and shortened on their own, so they never take
-    // an original's place.
+    // Variants made for whole steps, ranked and shortened on their own, so they never take an
+    // original's place.
     let originals = options.len();
-    if planner.whole_tumble_legs() && cand.choice.leg_boxes.is_none() {
+    if planner.whole_step_variants() && cand.choice.leg_boxes.is_none() {
         let whole: Vec<Candidate> = options
             .iter()
             .flat_map(|o| {
-                continuous::with_whole_tumble_legs(&inst, &o.choice, &o.continuous)
+                continuous::whole_step_variants(&inst, &o.choice, &o.continuous)
                     .into_iter()
                     .map(|c| Candidate {
                         continuous: c,
@@ -195,13 +195,14 @@ fn solve_with_room(
     }
     // Each group in whole steps with either way of splitting legs (planners that take the
     // variants: the search that shortens them is greedy).
-    let splits: &[SplitOrder] = if planner.whole_tumble_legs() {
+    let splits: &[SplitOrder] = if planner.whole_step_variants() {
         &[SplitOrder::Mirror, SplitOrder::LeastTurn]
     } else {
         &[SplitOrder::Mirror]
     };
     let groups = [0..originals, originals..options.len()];
     let mut reports: Vec<(usize, Report)> = Vec::with_capacity(options.len() * splits.len());
+    let mut tried: Vec<(crate::motion::Schedule, Vec<crate::geometry::Point>)> = Vec::new();
     for (group, &split) in groups
         .iter()
         .flat_map(|g| splits.iter().map(move |s| (g, s)))
@@ -225,8 +226,17 @@ fn solve_with_room(
             }
             ranked[i..=best].rotate_right(1);
         }
-        // The best few, shortened where a shorter schedule with the same (A, B) verifies.
+        // The best few, shortened where a shorter schedule with the same (A, B) verifies
+        // (each plan once: both ways of splitting often make the same one).
         for (k, report) in ranked.iter_mut().take(planner.shortened()) {
+            let key = report
+                .plan
+                .as_ref()
+                .map(|p| (p.schedule.clone(), p.starts.clone()));
+            if key.as_ref().is_some_and(|key| tried.contains(key)) {
+                continue;
+            }
+            tried.extend(key);
             if report.status.verified() {
                 let shorter =
                     whole_steps(problem, &inst, name, &options[*k], split, true, ms(&clock));
@@ -244,7 +254,7 @@ fn solve_with_room(
     if k >= originals {
         report
             .notes
-            .push("a variant with whole tumble legs made the best whole-step plan".into());
+            .push("a variant made for whole steps (whole tumble legs, aimed legs) made the best whole-step plan".into());
     } else if k > 0 {
         report.notes.push(format!(
             "runner-up {k} of {} in the continuous model made the best whole-step plan",

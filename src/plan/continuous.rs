@@ -753,17 +753,11 @@ pub fn min_time(
 /// walk), with its length rounded up or to the nearest whole; the first walk along its own
 /// direction or aimed across the initial heading; and all the tumbling moved before the walks.
 /// The variants that solve, without repeats.
-pub fn with_whole_tumble_legs(
-    inst: &Instance,
-    choice: &Choice,
-    sol: &Continuous,
-) -> Vec<Continuous> {
+pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -> Vec<Continuous> {
     // Shorter than this, a leg is solver noise and made empty.
     const NOISE: f64 = 1e-4;
     let w = inst.pivot_cost();
     let lim = inst.limits;
-    // The heading line (unit vector, either sense) where the walk leg `k` leaves the robots:
-    // its steps swing the heading between the two sides of its normal by half its sweep.
     // Half the sweep of the whole-step walk of `d`.
     let walk_half = |d: Point| -> f64 {
         let len = d.norm();
@@ -771,6 +765,8 @@ pub fn with_whole_tumble_legs(
         let half = (len / m).min(1.0).asin().to_degrees();
         half.clamp(lim.sweep_min_deg / 2.0, lim.sweep_max_deg / 2.0)
     };
+    // The heading lines (unit vectors, either sense) where the walk of `d` may leave the
+    // robots: its steps swing the heading to either side of its normal by half its sweep.
     let walk_end = |d: Point| -> [Point; 2] {
         let half = walk_half(d);
         let normal = crate::sim::rotate(d / d.norm(), 90.0);

@@ -244,7 +244,7 @@ impl Planner for Exact {
         1 + self.runners_up
     }
 
-    fn whole_tumble_legs(&self) -> bool {
+    fn whole_step_variants(&self) -> bool {
         true
     }
 

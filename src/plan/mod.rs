@@ -97,10 +97,10 @@ pub trait Planner: Sync {
         1
     }
 
-    /// Whether the pipeline also tries the planner's continuous solutions with whole tumble
-    /// legs ([`continuous::with_whole_tumble_legs`]): planners whose solutions come from the
-    /// continuous model. Default false.
-    fn whole_tumble_legs(&self) -> bool {
+    /// Whether the pipeline also tries variants of the planner's continuous solutions made for
+    /// whole steps ([`continuous::whole_step_variants`]): for planners whose solutions come
+    /// from the continuous model. Default false.
+    fn whole_step_variants(&self) -> bool {
         false
     }
 }

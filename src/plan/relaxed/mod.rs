@@ -32,7 +32,8 @@ pub struct Relaxed {
     pub rounded: usize,
     /// Swarms of at most this many robots round every sector instead. Default 6.
     pub round_every_sector_up_to: usize,
-    /// Most continuous re-solves spent on pairwise swaps. Default 40.
+    /// Most continuous re-solves spent on pairwise swaps and on exchanging a robot's kind for
+    /// another the inventory holds. Default 40.
     pub swap_budget: usize,
     /// A plan within this relative distance of the relaxation's bound closes the gap (no dive,
     /// no swaps). Default 0.01.
@@ -79,6 +80,13 @@ fn runners_up(
     pool
 }
 
+/// Whether `robot` is of the inventory kind `prototype` (same separations and tumble length).
+fn same_kind(robot: &Robot, prototype: &Robot) -> bool {
+    robot.pivot_separations == prototype.pivot_separations
+        && robot.tumble_length == prototype.tumble_length
+        && robot.footprint == prototype.footprint
+}
+
 impl Planner for Relaxed {
     fn name(&self) -> &'static str {
         "relaxed"
@@ -88,7 +96,7 @@ impl Planner for Relaxed {
         super::ignores_obstacles(problem)
     }
 
-    fn whole_tumble_legs(&self) -> bool {
+    fn whole_step_variants(&self) -> bool {
         true
     }
 
@@ -209,6 +217,36 @@ impl Planner for Relaxed {
         let mut improved = true;
         while improved && budget > 0 && time_left() {
             improved = false;
+            // A robot's kind exchanged for one the inventory still holds.
+            'kinds: for &i in &open {
+                for k in 0..inst.kinds.len() {
+                    let held = |c: &Choice| {
+                        c.robots
+                            .iter()
+                            .filter(|r| same_kind(r, &inst.kinds[k].prototype))
+                            .count()
+                    };
+                    if same_kind(&choice.robots[i], &inst.kinds[k].prototype)
+                        || held(&choice) >= inst.kinds[k].count
+                    {
+                        continue;
+                    }
+                    if budget == 0 {
+                        break 'kinds;
+                    }
+                    budget -= 1;
+                    let mut c = choice.clone();
+                    c.robots[i] = choices::robot_of_kind(inst, i, k);
+                    if let Some(s) = evaluate(inst, &c) {
+                        if better(&s, &sol) {
+                            choice = c;
+                            sol = s;
+                            improved = true;
+                            continue 'kinds;
+                        }
+                    }
+                }
+            }
             'pairs: for i in 0..n {
                 for j in i + 1..n {
                     let kinds_differ = inst.slots[i].robot.is_none()
