@@ -80,6 +80,54 @@ fn runners_up(
     pool
 }
 
+/// The choices one move from `choice`: a robot's kind exchanged for one the inventory still
+/// holds; two robots of different kinds exchanging them; two robots exchanging their vertices
+/// (with a free assignment).
+fn neighbours(inst: &Instance, choice: &Choice, open: &[usize], assign: bool) -> Vec<Choice> {
+    let mut out = Vec::new();
+    for &i in open {
+        for (k, kind) in inst.kinds.iter().enumerate() {
+            let held = choice
+                .robots
+                .iter()
+                .filter(|r| same_kind(r, &kind.prototype))
+                .count();
+            if !same_kind(&choice.robots[i], &kind.prototype) && held < kind.count {
+                let mut c = choice.clone();
+                c.robots[i] = choices::robot_of_kind(inst, i, k);
+                out.push(c);
+            }
+        }
+    }
+    let n = choice.robots.len();
+    for i in 0..n {
+        for j in i + 1..n {
+            let kinds_differ = inst.slots[i].robot.is_none()
+                && inst.slots[j].robot.is_none()
+                && choice.robots[i].pivot_separations != choice.robots[j].pivot_separations;
+            if kinds_differ {
+                let mut c = choice.clone();
+                let (ri, rj) = (c.robots[i].clone(), c.robots[j].clone());
+                c.robots[i] = Robot {
+                    name: ri.name.clone(),
+                    ..rj
+                };
+                c.robots[j] = Robot {
+                    name: rj.name.clone(),
+                    ..ri
+                };
+                out.push(c);
+            }
+            if assign {
+                let mut c = choice.clone();
+                c.vertex_of.swap(i, j);
+                out.push(c);
+            }
+        }
+    }
+    out
+}
+
 /// Whether `robot` is of the inventory kind `prototype` (same separations and tumble length).
 fn same_kind(robot: &Robot, prototype: &Robot) -> bool {
     robot.pivot_separations == prototype.pivot_separations
@@ -208,7 +256,8 @@ impl Planner for Relaxed {
                 "every rounded choice fails: {why}"
             )));
         };
-        // Pairwise swaps, first improvement, within the budget, unless the bound is met.
+        // Local search over the neighbours (first improvement), within the budget, unless the
+        // bound is met.
         let mut budget = if closes_gap(&Some((choice.clone(), sol.clone()))) {
             0
         } else {
@@ -217,73 +266,16 @@ impl Planner for Relaxed {
         let mut improved = true;
         while improved && budget > 0 && time_left() {
             improved = false;
-            // A robot's kind exchanged for one the inventory still holds.
-            'kinds: for &i in &open {
-                for k in 0..inst.kinds.len() {
-                    let held = |c: &Choice| {
-                        c.robots
-                            .iter()
-                            .filter(|r| same_kind(r, &inst.kinds[k].prototype))
-                            .count()
-                    };
-                    if same_kind(&choice.robots[i], &inst.kinds[k].prototype)
-                        || held(&choice) >= inst.kinds[k].count
-                    {
-                        continue;
-                    }
-                    if budget == 0 {
-                        break 'kinds;
-                    }
-                    budget -= 1;
-                    let mut c = choice.clone();
-                    c.robots[i] = choices::robot_of_kind(inst, i, k);
-                    if let Some(s) = evaluate(inst, &c) {
-                        if better(&s, &sol) {
-                            choice = c;
-                            sol = s;
-                            improved = true;
-                            continue 'kinds;
-                        }
-                    }
+            for c in neighbours(inst, &choice, &open, assign) {
+                if budget == 0 {
+                    break;
                 }
-            }
-            'pairs: for i in 0..n {
-                for j in i + 1..n {
-                    let kinds_differ = inst.slots[i].robot.is_none()
-                        && inst.slots[j].robot.is_none()
-                        && choice.robots[i].pivot_separations != choice.robots[j].pivot_separations;
-                    let mut candidates = Vec::new();
-                    if kinds_differ {
-                        let mut c = choice.clone();
-                        let (ri, rj) = (c.robots[i].clone(), c.robots[j].clone());
-                        c.robots[i] = Robot {
-                            name: ri.name.clone(),
-                            ..rj
-                        };
-                        c.robots[j] = Robot {
-                            name: rj.name.clone(),
-                            ..ri
-                        };
-                        candidates.push(c);
-                    }
-                    if assign {
-                        let mut c = choice.clone();
-                        c.vertex_of.swap(i, j);
-                        candidates.push(c);
-                    }
-                    for c in candidates {
-                        if budget == 0 {
-                            break 'pairs;
-                        }
-                        budget -= 1;
-                        if let Some(s) = evaluate(inst, &c) {
-                            if better(&s, &sol) {
-                                choice = c;
-                                sol = s;
-                                improved = true;
-                                continue 'pairs;
-                            }
-                        }
+                budget -= 1;
+                if let Some(s) = evaluate(inst, &c) {
+                    if better(&s, &sol) {
+                        (choice, sol) = (c, s);
+                        improved = true;
+                        break;
                     }
                 }
             }
