@@ -43,7 +43,7 @@ const ROUNDING_SLACK: f64 = 1e-6;
 const SECTOR_DEG: f64 = 30.0;
 
 /// A range of the pattern's rotation (deg), narrower than 180 degrees.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Sector {
     from_deg: f64,
     to_deg: f64,
@@ -160,7 +160,7 @@ enum Goal {
 /// robots of `choice` from starts the problem allows to their vertices of a pattern pose the
 /// problem allows, within squared error `error_sq` (mm^2) of them.
 pub fn step_bound(inst: &Instance, choice: &Choice, error_sq: f64) -> Result<usize, BoundFailure> {
-    least_step_bound(inst, &[choice], error_sq)?.ok_or(BoundFailure::Infeasible)
+    least_step_bound(inst, &[choice], error_sq, None)?.ok_or(BoundFailure::Infeasible)
 }
 
 /// The least [`step_bound`] over `choices`; `None` when no choice admits a plan. Choices are
@@ -170,18 +170,25 @@ pub fn least_step_bound(
     inst: &Instance,
     choices: &[&Choice],
     error_sq: f64,
+    known: Option<&[Result<(f64, f64), BoundFailure>]>,
 ) -> Result<Option<usize>, BoundFailure> {
     let (sectors, symmetry) = sectors(inst);
     let images = symmetry.map(|s| closure(choices, &s));
+    // Continuous bounds already solved ([`relaxed_values`]) serve when every choice is one piece.
+    let known = known.filter(|k| images.is_none() && sectors == [None] && k.len() == choices.len());
     let choices: Vec<&Choice> = match &images {
         Some(images) => images.iter().collect(),
         None => choices.to_vec(),
     };
     let mut relaxed = Vec::with_capacity(choices.len() * sectors.len());
-    for &choice in &choices {
+    for (k, &choice) in choices.iter().enumerate() {
         for &sector in &sectors {
             let part = Part { choice, sector };
-            match solve(inst, part, error_sq, Goal::Relaxed) {
+            let value = match known {
+                Some(values) => values[k].clone(),
+                None => solve(inst, part, error_sq, Goal::Relaxed),
+            };
+            match value {
                 Ok((value, b_star)) => relaxed.push((value, b_star, part)),
                 Err(BoundFailure::Infeasible) => {}
                 Err(e) => return Err(e),
@@ -199,6 +206,27 @@ pub fn least_step_bound(
         best = Some(best.map_or(k, |b| b.min(k)));
     }
     Ok(best)
+}
+
+/// Each choice's continuous bound without rotation sectors: the least `|A| /
+/// sin(theta_max / 2) + |B|` (steps) over what it allows within squared error `error_sq`,
+/// and `|B|` there. It never exceeds the choice's least continuous time (the planners'
+/// model only adds constraints and splits legs).
+pub fn relaxed_values(
+    inst: &Instance,
+    choices: &[&Choice],
+    error_sq: f64,
+) -> Vec<Result<(f64, f64), BoundFailure>> {
+    choices
+        .iter()
+        .map(|&choice| {
+            let part = Part {
+                choice,
+                sector: None,
+            };
+            solve(inst, part, error_sq, Goal::Relaxed)
+        })
+        .collect()
 }
 
 /// One convex piece of a choice's allowed set: the choice, and its rotation sector if any.

@@ -40,6 +40,9 @@ pub const LEG_KINDS: [bool; 5] = [false, true, false, true, false];
 /// Relative surcharge on the optional legs (all but the main walk and the last tumble), so they
 /// are used only where they help.
 const OPTIONAL_LEG: [f64; 5] = [1e-3, 0.0, 1e-3, 2e-3, 0.0];
+/// The largest of [`OPTIONAL_LEG`]: a solution's time is within this relative margin of its
+/// objective.
+pub const OPTIONAL_SURCHARGE: f64 = 2e-3;
 
 /// A solved continuous part.
 #[derive(Debug, Clone)]
@@ -493,12 +496,25 @@ impl Model<'_> {
     fn solve_stage(
         &self,
         stage: Stage,
-        mut state: Linearisation,
+        state: Linearisation,
     ) -> Result<(Continuous, Linearisation), ContinuousFailure> {
+        self.solve_stage_within(stage, state, None)?
+            .ok_or_else(|| ContinuousFailure::Solver("cut off without a cutoff".into()))
+    }
+
+    /// [`Self::solve_stage`], or `None` when the first round's time already exceeds `cutoff`
+    /// by more than the optional legs' surcharge: later rounds only add constraints (while
+    /// no least radius is linearised), so the solution cannot get below the cutoff.
+    fn solve_stage_within(
+        &self,
+        stage: Stage,
+        mut state: Linearisation,
+        cutoff: Option<f64>,
+    ) -> Result<Option<(Continuous, Linearisation)>, ContinuousFailure> {
         let mut pending: Vec<Cut> = Vec::new();
         let r_min = self.min_radius();
         let free_rotation = !self.inst.rotation_deg.is_fixed();
-        for _round in 0..MAX_CUT_ROUNDS {
+        for round in 0..MAX_CUT_ROUNDS {
             let attempt = |extra: &[Cut], state: &Linearisation| {
                 let mut all = state.clone();
                 all.cuts.extend_from_slice(extra);
@@ -541,6 +557,10 @@ impl Model<'_> {
             }
             state.cuts.append(&mut pending);
             let mut out = self.extract(&sol.x, &v);
+            let surcharge = 1.0 + OPTIONAL_SURCHARGE;
+            if round == 0 && cutoff.is_some_and(|c| out.time_steps > c * surcharge + 1e-9) {
+                return Ok(None);
+            }
             let m = Point::new(sol.x[v.m], sol.x[v.m + 1]);
             let mut again = false;
             if free_rotation && m.norm() < r_min * (1.0 - 1e-7) {
@@ -561,7 +581,7 @@ impl Model<'_> {
             again |= !pending.is_empty();
             if !again {
                 out.convex = state.is_convex();
-                return Ok((out, state));
+                return Ok(Some((out, state)));
             }
         }
         Err(ContinuousFailure::Infeasible(
@@ -719,13 +739,32 @@ pub fn min_time(
     error_sq: f64,
     state: Linearisation,
 ) -> Result<Continuous, ContinuousFailure> {
+    min_time_within(inst, choice, error_sq, state, None)?
+        .ok_or_else(|| ContinuousFailure::Solver("cut off without a cutoff".into()))
+}
+
+/// [`min_time`], or `None` when it is proven above `cutoff` (steps) by its first convex solve;
+/// a cutoff is used only where no least radius needs linearising (there the first solve is a
+/// relaxation of every later one).
+pub fn min_time_within(
+    inst: &Instance,
+    choice: &Choice,
+    error_sq: f64,
+    state: Linearisation,
+    cutoff: Option<f64>,
+) -> Result<Option<Continuous>, ContinuousFailure> {
+    let cutoff = cutoff.filter(|_| inst.rotation_deg.is_fixed() || min_radius(inst) <= 0.0);
     let model = |carry| Model {
         inst,
         choice,
         carry,
         fixed_legs: &[],
     };
-    let (mut out, _) = model(Carry::Free).solve_stage(Stage::Time { error_sq }, state.clone())?;
+    let stage = Stage::Time { error_sq };
+    let Some((mut out, _)) = model(Carry::Free).solve_stage_within(stage, state.clone(), cutoff)?
+    else {
+        return Ok(None);
+    };
     // Where the pattern stands before the carrying tumbles must be inside its centre range:
     // when the solution formed it elsewhere (after the first walk, with the second empty; or at
     // the starts, with no walk), plan again with fewer tumble legs.
@@ -742,7 +781,7 @@ pub fn min_time(
         out.errors.iter_mut().for_each(|e| *e = Point::zeros());
         out.error_sq = 0.0;
     }
-    Ok(out)
+    Ok(Some(out))
 }
 
 /// `sol` again with its tumble legs made whole, the other legs and the pose re-solved for the

@@ -157,28 +157,64 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
     let mut time_reason: Option<String> = None;
     let mut time_trouble: Option<String> = None;
     let mut ranked: Vec<(Choice, Continuous)> = Vec::new();
+    // The least `keep + 1` times found, ascending.
+    let mut kept: Vec<f64> = Vec::with_capacity(keep + 2);
     // The choices that may reach the least error: only they can make a plan as accurate. A
     // choice whose least error was linearised, or not solved, may be below its reported
     // value: it stays in (its bound program decides).
-    let eligible: Vec<&Choice> = choices
-        .iter()
-        .zip(&errors)
-        .filter(|(_, e)| {
-            e.as_ref()
+    let eligible_idx: Vec<usize> = (0..choices.len())
+        .filter(|&k| {
+            errors[k]
+                .as_ref()
                 .is_none_or(|(e, state)| *e <= bound + tolerance || !state.is_convex())
         })
-        .map(|(c, _)| c)
         .collect();
-    for (c, e) in choices.iter().zip(&errors) {
-        let Some((e, state)) = e else { continue };
+    let eligible: Vec<&Choice> = eligible_idx.iter().map(|&k| &choices[k]).collect();
+    // With every plan exact and no least radius to linearise, each choice's bound program (a
+    // relaxation of its continuous model) orders the search and cuts it off once it passes
+    // the best `keep + 1` times; the same values then serve the duration bound.
+    let prunable =
+        bound == 0.0 && (inst.rotation_deg.is_fixed() || continuous::min_radius(inst) <= 0.0);
+    let relaxed = prunable.then(|| bound::relaxed_values(inst, &eligible, 0.0));
+    let mut order: Vec<usize> = (0..eligible_idx.len()).collect();
+    if let Some(values) = &relaxed {
+        // Unsolved first (nothing is known), infeasible last.
+        let key = |j: &usize| match &values[*j] {
+            Ok((v, _)) => *v,
+            Err(bound::BoundFailure::Infeasible) => f64::INFINITY,
+            Err(_) => f64::NEG_INFINITY,
+        };
+        order.sort_by(|a, b| key(a).total_cmp(&key(b)));
+    }
+    let surcharge = 1.0 + continuous::OPTIONAL_SURCHARGE;
+    for j in order {
+        let c = eligible[j];
+        let Some((e, state)) = &errors[eligible_idx[j]] else {
+            continue;
+        };
         if *e > bound + tolerance {
             continue;
+        }
+        let relaxed_value = relaxed
+            .as_ref()
+            .and_then(|v| v[j].as_ref().ok())
+            .map(|&(v, _)| v);
+        if relaxed_value
+            .is_some_and(|v| kept.len() > keep && v - 1e-6 > kept[keep] * surcharge + 1e-9)
+        {
+            break;
         }
         if inst.out_of_time() && best.is_some() {
             cut = true;
             break;
         }
-        let timed = continuous::min_time(inst, c, bound, state.clone());
+        // Choices proven slower than the best `keep + 1` found are cut off.
+        let cutoff = (kept.len() > keep).then(|| kept[keep]);
+        let timed = match continuous::min_time_within(inst, c, bound, state.clone(), cutoff) {
+            Ok(None) => continue,
+            Ok(Some(sol)) => Ok(sol),
+            Err(e) => Err(e),
+        };
         match &timed {
             Err(ContinuousFailure::Infeasible(why)) => {
                 time_reason.get_or_insert(why.clone());
@@ -189,6 +225,9 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
             Ok(_) => {}
         }
         if let Ok(sol) = timed {
+            let at = kept.partition_point(|&t| t <= sol.time_steps);
+            kept.insert(at, sol.time_steps);
+            kept.truncate(keep + 1);
             convex &= sol.convex;
             if best
                 .as_ref()
@@ -213,7 +252,7 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
     ranked.truncate(keep);
     let cut = cut || inst.out_of_time();
     let step_bound = if !cut {
-        bound::least_step_bound(inst, &eligible, sol.error_sq)
+        bound::least_step_bound(inst, &eligible, sol.error_sq, relaxed.as_deref())
             .ok()
             .flatten()
     } else {
@@ -307,6 +346,7 @@ impl Planner for Exact {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plan::continuous::{min_time, min_time_within};
 
     #[test]
     fn one_assignment_of_each_orbit_is_listed() {
@@ -326,5 +366,35 @@ mod tests {
                 .collect();
             assert_eq!(orbit.iter().filter(|q| least.contains(q)).count(), 1);
         }
+    }
+
+    #[test]
+    fn a_cutoff_below_a_choices_time_cuts_it_off_and_one_above_keeps_it() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/triangle.toml");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let problem = crate::input::parse_problem(&path, &text).unwrap();
+        let inst = Instance::new(&problem);
+        let (choices, _) = all_choices(&inst, 10);
+        let mut checked = 0;
+        for c in &choices {
+            let Ok(full) = min_time(&inst, c, 0.0, Default::default()) else {
+                continue;
+            };
+            let t = full.time_steps;
+            let above = min_time_within(&inst, c, 0.0, Default::default(), Some(t * 1.01))
+                .unwrap()
+                .expect("kept below the cutoff");
+            assert!((above.time_steps - t).abs() <= 1e-9 * t.max(1.0));
+            // The bound program never exceeds the time, so it may order and cut the search.
+            let relaxed = bound::relaxed_values(&inst, &[c], 0.0);
+            assert!(relaxed[0].as_ref().unwrap().0 <= t * (1.0 + 1e-6) + 1e-9);
+            if let Ok(None) = min_time_within(&inst, c, 0.0, Default::default(), Some(0.5 * t)) {
+                checked += 1;
+            }
+        }
+        assert!(
+            checked > 0,
+            "some choice's first solve passes half its time"
+        );
     }
 }
