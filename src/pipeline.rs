@@ -228,7 +228,13 @@ fn solve_with_room(
         }
         // The best few, shortened where a shorter schedule with the same (A, B) verifies
         // (each plan once: both ways of splitting often make the same one).
-        for (k, report) in ranked.iter_mut().take(planner.shortened()) {
+        // The planner's own options: its best few; the variants: the best one.
+        let few = if group.start == 0 {
+            planner.shortened()
+        } else {
+            1
+        };
+        for (k, report) in ranked.iter_mut().take(few) {
             let key = report
                 .plan
                 .as_ref()
