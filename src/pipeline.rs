@@ -226,9 +226,9 @@ fn solve_with_room(
             }
             ranked[i..=best].rotate_right(1);
         }
-        // The best few, shortened where a shorter schedule with the same (A, B) verifies
-        // (each plan once: both ways of splitting often make the same one).
-        // The planner's own options: its best few; the variants: the best one.
+        // The best few (of the planner's own options; of the variants, the best), shortened
+        // where a shorter schedule with the same (A, B) verifies; each plan once, as both ways
+        // of splitting often make the same one.
         let few = if group.start == 0 {
             planner.shortened()
         } else {
