@@ -403,8 +403,8 @@ const MAX_MOVED_STEPS: usize = 6;
 
 /// Shapes one primitive shorter than `prims`, each with the variables that remain (a warm
 /// start): without one of its turns, without the last tumble of one of its runs, or without
-/// the last pivot step of one of its walks; with a turn merged into the sweep of a pivot step
-/// beside it; then with a turn replaced by up to
+/// the last pivot step of one of its walks; with a turn merged into the sweep of the pivot
+/// step beside it, or spread over the whole run of pivot steps beside it; then with a turn replaced by up to
 /// [`MAX_MOVED_STEPS`] pivot steps moved from the start or the end of a walk (as they were,
 /// or with ends or sweep signs swapped), so that they aim what follows.
 fn shorter(prims: &[Prim], z: &[f64], goal: &Goal, order: Order) -> Vec<(Vec<Prim>, Vec<f64>)> {
@@ -418,31 +418,42 @@ fn shorter(prims: &[Prim], z: &[f64], goal: &Goal, order: Order) -> Vec<(Vec<Pri
         goal.sweep_max_deg.to_radians(),
     );
     let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+    // A pivot step with `add` (rad) more signed sweep, within the limits.
+    let turned = |item: Item, add: f64| -> Item {
+        let (Prim::Pivot { end, sign }, Some(z)) = item else {
+            return item;
+        };
+        let sweep = sign * (mid + half * z.sin()) + add;
+        let sweep =
+            (sweep + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        let x = if half > 0.0 {
+            ((sweep.abs().clamp(lo, hi) - mid) / half).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        };
+        let sign = if sweep < 0.0 { -1.0 } else { 1.0 };
+        (Prim::Pivot { end, sign }, Some(x.asin()))
+    };
     let mut merged: Vec<(Vec<Prim>, Vec<f64>)> = Vec::new();
     for j in (0..prims.len()).filter(|&j| is_turn(j)) {
         let delta = all[j].1.unwrap_or(0.0);
-        for k in [j.wrapping_sub(1), j + 1] {
-            let Some(&(Prim::Pivot { end, sign }, Some(zk))) = all.get(k) else {
-                continue;
-            };
-            let sweep = sign * (mid + half * zk.sin()) + delta;
-            let sweep = (sweep + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-                - std::f64::consts::PI;
-            let x = if half > 0.0 {
-                ((sweep.abs().clamp(lo, hi) - mid) / half).clamp(-1.0, 1.0)
-            } else {
-                0.0
-            };
-            let mut v = all.clone();
-            v[k] = (
-                Prim::Pivot {
-                    end,
-                    sign: if sweep < 0.0 { -1.0 } else { 1.0 },
-                },
-                Some(x.asin()),
-            );
-            v.remove(j);
-            merged.push(unzip(v));
+        // The pivot steps next to the turn on each side: the nearest alone, or the whole run
+        // (a walk that bends its heading a little per step instead of turning at once).
+        let after: Vec<usize> = (j + 1..prims.len()).take_while(|&k| is_pivot(k)).collect();
+        let before: Vec<usize> = (0..j).rev().take_while(|&k| is_pivot(k)).collect();
+        for side in [after, before] {
+            let mut spans = vec![side.len().min(1)];
+            if side.len() > 1 {
+                spans.push(side.len());
+            }
+            for span in spans.into_iter().filter(|&m| m > 0) {
+                let mut v = all.clone();
+                for &k in &side[..span] {
+                    v[k] = turned(v[k], delta / span as f64);
+                }
+                v.remove(j);
+                merged.push(unzip(v));
+            }
         }
     }
     let mut cut = Vec::new();
@@ -696,6 +707,41 @@ mod tests {
             if let Primitive::Pivot { sweep_deg, .. } = step.primitive {
                 assert!((10.0 - 1e-9..=40.0 + 1e-9).contains(&sweep_deg.abs()));
             }
+        }
+    }
+
+    #[test]
+    fn a_turn_inside_a_walk_gives_way_to_its_sweeps() {
+        // Walk, turn by 12 deg, walk: the goal is the same walk bending 1 deg per step, which
+        // the sweeps take up, merged into a neighbouring step or spread over the walk.
+        let mut bent = Schedule::new();
+        let mut s = Schedule::new();
+        for k in 0..12 {
+            let sweep = if k % 2 == 0 { 36.0 } else { -36.0 };
+            let end = if k % 2 == 0 { PivotEnd::S } else { PivotEnd::N };
+            bent.push(Primitive::pivot(end, sweep + 1.0), 0.5);
+            if k == 6 {
+                s.push(Primitive::Turn { angle_deg: 12.0 }, 0.5);
+            }
+            s.push(Primitive::pivot(end, sweep), 0.5);
+        }
+        let (a, b) = replay(&bent, 0.0);
+        let goal = Goal {
+            a,
+            b,
+            heading_deg: 0.0,
+            sweep_min_deg: 10.0,
+            sweep_max_deg: 40.0,
+            step_s: 0.5,
+            room: None,
+        };
+        for order in [Order::DropsFirst, Order::MergesFirst] {
+            let short = shorten(&goal, &s, order, 100, &mut |_| true)
+                .schedule
+                .expect("a shorter schedule");
+            assert!(short.len() <= 12, "{order:?}: {} steps", short.len());
+            let (fa, fb) = replay(&short, 0.0);
+            assert!((fa - a).norm() < 1e-9 && (fb - b).norm() < 1e-9);
         }
     }
 
