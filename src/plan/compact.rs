@@ -658,6 +658,19 @@ mod tests {
     use super::*;
     use crate::sim::unit_motion;
 
+    /// The goal (A, B) from heading 0 with sweeps in [10, 40] deg, no robots to keep apart.
+    fn plain_goal(a: Point, b: Point) -> Goal<'static> {
+        Goal {
+            a,
+            b,
+            heading_deg: 0.0,
+            sweep_min_deg: 10.0,
+            sweep_max_deg: 40.0,
+            step_s: 0.5,
+            room: None,
+        }
+    }
+
     fn replay(s: &Schedule, heading: f64) -> (Point, Point) {
         let (mut a, mut b, mut h) = (Point::zeros(), Point::zeros(), heading);
         for step in &s.steps {
@@ -688,15 +701,7 @@ mod tests {
             s.push(Primitive::Tumble { sense }, 0.5);
         }
         let (a, b) = replay(&s, 0.0);
-        let goal = Goal {
-            a,
-            b,
-            heading_deg: 0.0,
-            sweep_min_deg: 10.0,
-            sweep_max_deg: 40.0,
-            step_s: 0.5,
-            room: None,
-        };
+        let goal = plain_goal(a, b);
         let short = shorten(&goal, &s, Order::DropsFirst, 100, &mut |_| true)
             .schedule
             .expect("a shorter schedule");
@@ -726,15 +731,7 @@ mod tests {
             s.push(Primitive::pivot(end, sweep), 0.5);
         }
         let (a, b) = replay(&bent, 0.0);
-        let goal = Goal {
-            a,
-            b,
-            heading_deg: 0.0,
-            sweep_min_deg: 10.0,
-            sweep_max_deg: 40.0,
-            step_s: 0.5,
-            room: None,
-        };
+        let goal = plain_goal(a, b);
         for order in [Order::DropsFirst, Order::MergesFirst] {
             let short = shorten(&goal, &s, order, 100, &mut |_| true)
                 .schedule
