@@ -104,6 +104,13 @@ pub(crate) fn symmetry(inst: &Instance) -> Option<Symmetry> {
                 .position(|w| (w - q).norm() <= 1e-9 * scale.max(1.0))
         })
         .collect::<Option<Vec<usize>>>()?;
+    // A permutation only: with coinciding vertices the turned pattern is no relabelling.
+    let mut seen = vec![false; v.len()];
+    for &k in &image {
+        if std::mem::replace(&mut seen[k], true) {
+            return None;
+        }
+    }
     Some(Symmetry { period_deg, image })
 }
 
@@ -437,5 +444,45 @@ fn solve(
         }
         SolveStatus::Infeasible => Err(BoundFailure::Infeasible),
         _ => Err(BoundFailure::Solver(sol.detail)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn instance(file: &str) -> Instance {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("problems")
+            .join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        Instance::new(&crate::input::parse_problem(&path, &text).unwrap())
+    }
+
+    #[test]
+    fn a_freely_turning_square_has_a_quarter_turn_symmetry_and_sectors_over_it() {
+        let inst = instance("square_given.toml");
+        let sym = symmetry(&inst).expect("a square turning freely");
+        assert!((sym.period_deg - 90.0).abs() < 1e-12);
+        let mut image = sym.image.clone();
+        image.sort_unstable();
+        assert_eq!(image, vec![0, 1, 2, 3]);
+        assert!(sym.image.iter().enumerate().all(|(k, &j)| k != j));
+        let (sectors, symmetry) = sectors(&inst);
+        assert!(symmetry.is_some());
+        // Three sectors of 30 deg cover the period from the rotation range's start.
+        assert_eq!(sectors.len(), 3);
+        let first = sectors[0].unwrap();
+        let last = sectors[2].unwrap();
+        assert!((first.from_deg - inst.rotation_deg.min).abs() < 1e-9);
+        assert!((last.to_deg - (inst.rotation_deg.min + 90.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_fixed_pose_needs_no_sectors() {
+        let inst = instance("square.toml");
+        assert!(symmetry(&inst).is_none());
+        let (sectors, _) = sectors(&inst);
+        assert_eq!(sectors, vec![None]);
     }
 }
