@@ -42,7 +42,24 @@ pub const LEG_KINDS: [bool; 5] = [false, true, false, true, false];
 const OPTIONAL_LEG: [f64; 5] = [1e-3, 0.0, 1e-3, 2e-3, 0.0];
 /// The largest of [`OPTIONAL_LEG`]: a solution's time is within this relative margin of its
 /// objective.
-pub const OPTIONAL_SURCHARGE: f64 = 2e-3;
+pub const OPTIONAL_SURCHARGE: f64 = {
+    let mut max = 0.0;
+    let mut k = 0;
+    while k < OPTIONAL_LEG.len() {
+        if OPTIONAL_LEG[k] > max {
+            max = OPTIONAL_LEG[k];
+        }
+        k += 1;
+    }
+    max
+};
+
+/// Whether a time solve's first round is a relaxation of its later ones (no least radius of a
+/// free rotation to linearise, whose tangent may move between rounds): then it bounds the
+/// solve's time from below.
+pub fn first_round_relaxes(inst: &Instance) -> bool {
+    inst.rotation_deg.is_fixed() || min_radius(inst) <= 0.0
+}
 
 /// A solved continuous part.
 #[derive(Debug, Clone)]
@@ -514,6 +531,7 @@ impl Model<'_> {
         let mut pending: Vec<Cut> = Vec::new();
         let r_min = self.min_radius();
         let free_rotation = !self.inst.rotation_deg.is_fixed();
+        let surcharge = 1.0 + OPTIONAL_SURCHARGE;
         for round in 0..MAX_CUT_ROUNDS {
             let attempt = |extra: &[Cut], state: &Linearisation| {
                 let mut all = state.clone();
@@ -557,7 +575,6 @@ impl Model<'_> {
             }
             state.cuts.append(&mut pending);
             let mut out = self.extract(&sol.x, &v);
-            let surcharge = 1.0 + OPTIONAL_SURCHARGE;
             if round == 0 && cutoff.is_some_and(|c| out.time_steps > c * surcharge + 1e-9) {
                 return Ok(None);
             }
@@ -753,7 +770,7 @@ pub fn min_time_within(
     state: Linearisation,
     cutoff: Option<f64>,
 ) -> Result<Option<Continuous>, ContinuousFailure> {
-    let cutoff = cutoff.filter(|_| inst.rotation_deg.is_fixed() || min_radius(inst) <= 0.0);
+    let cutoff = cutoff.filter(|_| first_round_relaxes(inst));
     let model = |carry| Model {
         inst,
         choice,
@@ -776,12 +793,18 @@ pub fn min_time_within(
             (out, _) = model(carry).solve_stage(Stage::Time { error_sq }, state.clone())?;
         }
     }
+    finish(inst, choice, &mut out, error_sq, &[]);
+    Ok(Some(out))
+}
+
+/// An exact solution (`error_sq` at most [`EXACT_ERROR_SQ`]) polished, the legs `fixed` kept,
+/// and its errors set to zero; any other left as it is.
+fn finish(inst: &Instance, choice: &Choice, out: &mut Continuous, error_sq: f64, fixed: &[usize]) {
     if error_sq <= EXACT_ERROR_SQ {
-        polish(inst, choice, &mut out, &[]);
+        polish(inst, choice, out, fixed);
         out.errors.iter_mut().for_each(|e| *e = Point::zeros());
         out.error_sq = 0.0;
     }
-    Ok(Some(out))
 }
 
 /// `sol` again with its tumble legs made whole, the other legs and the pose re-solved for the
@@ -938,11 +961,7 @@ fn solve_with_fixed_legs(
             legs.push(k);
         }
     }
-    if error_sq <= EXACT_ERROR_SQ {
-        polish(inst, choice, &mut alt, &legs);
-        alt.errors.iter_mut().for_each(|e| *e = Point::zeros());
-        alt.error_sq = 0.0;
-    }
+    finish(inst, choice, &mut alt, error_sq, &legs);
     Some(alt)
 }
 

@@ -173,8 +173,7 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
     // With every plan exact and no least radius to linearise, each choice's bound program (a
     // relaxation of its continuous model) orders the search and cuts it off once it passes
     // the best `keep + 1` times; the same values then serve the duration bound.
-    let prunable =
-        bound == 0.0 && (inst.rotation_deg.is_fixed() || continuous::min_radius(inst) <= 0.0);
+    let prunable = bound == 0.0 && continuous::first_round_relaxes(inst);
     let relaxed = prunable.then(|| bound::relaxed_values(inst, &eligible, 0.0));
     let mut order: Vec<usize> = (0..eligible_idx.len()).collect();
     if let Some(values) = &relaxed {
