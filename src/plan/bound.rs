@@ -33,6 +33,7 @@ use super::instance::Instance;
 use crate::geometry::Point;
 use crate::sim::heading_vector;
 use crate::solver::{Linear, Program, SolveStatus};
+use rayon::prelude::*;
 
 /// Slack (in steps) given to the solver's accuracy before rounding up: a bound rounded down
 /// by it stays valid.
@@ -187,19 +188,29 @@ pub fn least_step_bound(
         Some(images) => images.iter().collect(),
         None => choices.to_vec(),
     };
-    let mut relaxed = Vec::with_capacity(choices.len() * sectors.len());
-    for (k, &choice) in choices.iter().enumerate() {
-        for &sector in &sectors {
-            let part = Part { choice, sector };
-            let value = match known {
-                Some(values) => values[k].clone(),
-                None => solve(inst, part, error_sq, Goal::Relaxed),
-            };
-            match value {
-                Ok((value, b_star)) => relaxed.push((value, b_star, part)),
-                Err(BoundFailure::Infeasible) => {}
-                Err(e) => return Err(e),
-            }
+    // Every piece's continuous bound, in parallel (each is its own program).
+    let pieces: Vec<(usize, Part)> = choices
+        .iter()
+        .enumerate()
+        .flat_map(|(k, &choice)| {
+            sectors
+                .iter()
+                .map(move |&sector| (k, Part { choice, sector }))
+        })
+        .collect();
+    let values: Vec<Result<(f64, f64), BoundFailure>> = pieces
+        .par_iter()
+        .map(|&(k, part)| match known {
+            Some(values) => values[k].clone(),
+            None => solve(inst, part, error_sq, Goal::Relaxed),
+        })
+        .collect();
+    let mut relaxed = Vec::with_capacity(pieces.len());
+    for ((_, part), value) in pieces.into_iter().zip(values) {
+        match value {
+            Ok((value, b_star)) => relaxed.push((value, b_star, part)),
+            Err(BoundFailure::Infeasible) => {}
+            Err(e) => return Err(e),
         }
     }
     relaxed.sort_by(|x, y| x.0.total_cmp(&y.0));
@@ -215,7 +226,7 @@ pub fn least_step_bound(
     Ok(best)
 }
 
-/// Each choice's continuous bound without rotation sectors: the least `|A| /
+/// Each choice's continuous bound (in parallel) without rotation sectors: the least `|A| /
 /// sin(theta_max / 2) + |B|` (steps) over what it allows within squared error `error_sq`,
 /// and `|B|` there. It never exceeds the choice's least continuous time (the planners'
 /// model only adds constraints and splits legs).
@@ -225,7 +236,7 @@ pub fn relaxed_values(
     error_sq: f64,
 ) -> Vec<Result<(f64, f64), BoundFailure>> {
     choices
-        .iter()
+        .par_iter()
         .map(|&choice| {
             let part = Part {
                 choice,

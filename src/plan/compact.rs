@@ -108,32 +108,37 @@ impl ShapeFit<'_> {
     /// Angle (rad) of each primitive's variable, and its derivative by z.
     fn angle(&self, p: &Prim, z: f64) -> (f64, f64) {
         match *p {
-            Prim::Pivot { sign, .. } => (
-                sign * (self.mid + self.half * z.sin()),
-                sign * self.half * z.cos(),
-            ),
+            Prim::Pivot { sign, .. } => {
+                let (s, c) = z.sin_cos();
+                (sign * (self.mid + self.half * s), sign * self.half * c)
+            }
             Prim::Turn => (z, 1.0),
             Prim::Tumble { .. } => (0.0, 0.0),
         }
     }
 
-    /// Headings before and after each primitive (rad).
-    fn headings(&self, z: &[f64]) -> Vec<f64> {
-        let mut psi = vec![self.goal.heading_deg.to_radians()];
-        let mut k = 0;
-        for p in self.prims {
-            let last = psi[psi.len() - 1];
+    /// Unit headings before and after each primitive, turned by each variable's angle (one
+    /// sine and cosine per variable; a tumble reverses the heading), and (primitive index,
+    /// d angle / dz) of each variable.
+    fn headings(&self, z: &[f64]) -> (Vec<Point>, Vec<(usize, f64)>) {
+        let psi0 = self.goal.heading_deg.to_radians();
+        let mut u = Vec::with_capacity(self.prims.len() + 1);
+        u.push(Point::new(psi0.cos(), psi0.sin()));
+        let mut vars = Vec::with_capacity(z.len());
+        for (q, p) in self.prims.iter().enumerate() {
+            let last = u[u.len() - 1];
             let next = match p {
-                Prim::Tumble { .. } => last + std::f64::consts::PI,
+                Prim::Tumble { .. } => -last,
                 _ => {
-                    let a = self.angle(p, z[k]).0;
-                    k += 1;
-                    last + a
+                    let (a, da) = self.angle(p, z[vars.len()]);
+                    vars.push((q, da));
+                    let (s, c) = a.sin_cos();
+                    Point::new(c * last.x - s * last.y, s * last.x + c * last.y)
                 }
             };
-            psi.push(next);
+            u.push(next);
         }
-        psi
+        (u, vars)
     }
 }
 
@@ -145,11 +150,10 @@ impl ShapeFit<'_> {
         // Stations after each primitive: (A_k, B_k), and prefix sums of the heading
         // derivatives: dS_k / dz_v = dtheta_v (P1[k + 1] - P1[q] + P0[k + 1] - P0[q + 1]) for
         // the variable v of primitive q <= k (P1: a pivot's end heading; P0: its start heading
-        // and a tumble's). One sine and cosine per heading.
-        let psi = self.headings(z);
-        let cs: Vec<(f64, f64)> = psi.iter().map(|p| (p.cos(), p.sin())).collect();
-        let u = |j: usize| Point::new(cs[j].0, cs[j].1);
-        let du = |j: usize| Point::new(-cs[j].1, cs[j].0);
+        // and a tumble's).
+        let (units, vars) = self.headings(z);
+        let u = |j: usize| units[j];
+        let du = |j: usize| Point::new(-units[j].y, units[j].x);
         let steps = self.prims.len();
         let (mut a, mut b) = (Point::zeros(), Point::zeros());
         let mut stations = Vec::with_capacity(steps);
@@ -177,18 +181,6 @@ impl ShapeFit<'_> {
             }
             stations.push((a, b));
         }
-        // Variables: (primitive index, dtheta/dz).
-        let vars: Vec<(usize, f64)> = {
-            let mut k = 0;
-            let mut out = Vec::with_capacity(z.len());
-            for (q, p) in self.prims.iter().enumerate() {
-                if !matches!(p, Prim::Tumble { .. }) {
-                    out.push((q, self.angle(p, z[k]).1));
-                    k += 1;
-                }
-            }
-            out
-        };
         let q_of = |q: usize| [0, 1, 2, 3].map(|c| p1[q][c] + p0[q + 1][c]);
         // (A, B) against the goal: the last station.
         let r = [

@@ -6,6 +6,7 @@ use super::choices::{self, assignment_is_free, open_slots};
 use super::continuous::{self, Choice, Continuous, ContinuousFailure, EXACT_ERROR_SQ};
 use super::instance::Instance;
 use super::{bound, Candidate, PlanError, Planner};
+use rayon::prelude::*;
 
 /// Settings of the exact planner.
 #[derive(Debug, Clone)]
@@ -99,22 +100,27 @@ pub struct Best {
 /// The best of `choices` by (least error, then least time), with what the enumeration proves
 /// ([`Best`]).
 pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best, PlanError> {
+    // Each choice's least error, in parallel; `None` once the budget is spent.
+    let solved: Vec<Option<_>> = choices
+        .par_iter()
+        .map(|c| (!inst.out_of_time()).then(|| continuous::min_error(inst, c)))
+        .collect();
     let mut errors = Vec::with_capacity(choices.len());
     let mut reason = None;
     let mut solver_trouble: Option<String> = None;
     let mut cut = false;
-    for c in choices {
-        if inst.out_of_time() {
-            cut = true;
-            break;
-        }
-        match continuous::min_error(inst, c) {
-            Ok(e) => errors.push(Some(e)),
-            Err(ContinuousFailure::Infeasible(why)) => {
+    for s in solved {
+        match s {
+            None => {
+                cut = true;
+                errors.push(None);
+            }
+            Some(Ok(e)) => errors.push(Some(e)),
+            Some(Err(ContinuousFailure::Infeasible(why))) => {
                 reason.get_or_insert(why);
                 errors.push(None);
             }
-            Err(ContinuousFailure::Solver(why)) => {
+            Some(Err(ContinuousFailure::Solver(why))) => {
                 solver_trouble.get_or_insert(why);
                 errors.push(None);
             }
