@@ -1085,3 +1085,20 @@ pub fn solve(inst: &Instance, choice: &Choice) -> Result<Continuous, ContinuousF
     let (error_sq, state) = min_error(inst, choice)?;
     min_time(inst, choice, error_sq, state)
 }
+
+/// [`solve`], or `None` when `choice` is proven no [`better`] than `incumbent`: its least
+/// error is worse (no time solve then), or its error ties and its time is cut off at the
+/// incumbent's ([`min_time_within`]).
+pub fn solve_against(
+    inst: &Instance,
+    choice: &Choice,
+    incumbent: &Continuous,
+) -> Result<Option<Continuous>, ContinuousFailure> {
+    let (error_sq, state) = min_error(inst, choice)?;
+    let tol = EXACT_ERROR_SQ + 1e-6 * incumbent.error_sq;
+    if error_sq > incumbent.error_sq + tol {
+        return Ok(None);
+    }
+    let cutoff = (error_sq >= incumbent.error_sq - tol).then_some(incumbent.time_steps);
+    min_time_within(inst, choice, error_sq, state, cutoff)
+}

@@ -21,7 +21,7 @@ use super::{Candidate, PlanError, Planner, Stop};
 use crate::robot::Robot;
 use continuous::better;
 use relaxation::{relax_all, round, Fixings, Sectors};
-use search::{deeper_moves, dive, evaluate, failure, fixed_choice, reassign};
+use search::{deeper_moves, dive, evaluate, evaluate_against, failure, fixed_choice, reassign};
 
 /// Settings of the relaxed planner.
 #[derive(Debug, Clone)]
@@ -271,7 +271,7 @@ impl Planner for Relaxed {
                     break;
                 }
                 budget -= 1;
-                if let Some(s) = evaluate(inst, &c) {
+                if let Some(s) = evaluate_against(inst, &c, &sol) {
                     if better(&s, &sol) {
                         (choice, sol) = (c, s);
                         improved = true;

@@ -13,6 +13,18 @@ pub(super) fn evaluate(inst: &Instance, choice: &Choice) -> Option<Continuous> {
     continuous::solve(inst, choice).ok()
 }
 
+/// [`evaluate`], for a choice that must beat `incumbent`: `None` also when it is proven no
+/// better ([`continuous::solve_against`]).
+pub(super) fn evaluate_against(
+    inst: &Instance,
+    choice: &Choice,
+    incumbent: &Continuous,
+) -> Option<Continuous> {
+    continuous::solve_against(inst, choice, incumbent)
+        .ok()
+        .flatten()
+}
+
 /// Why the continuous part of `choice` fails, for reports.
 pub(super) fn failure(inst: &Instance, choice: &Choice) -> String {
     match continuous::solve(inst, choice) {
@@ -188,7 +200,7 @@ pub(super) fn reassign(
             vertex_of,
             ..choice.clone()
         };
-        match evaluate(inst, &next) {
+        match evaluate_against(inst, &next, &sol) {
             Some(s) if better(&s, &sol) => (choice, sol) = (next, s),
             _ => break,
         }
@@ -241,7 +253,7 @@ pub(super) fn deeper_moves(
                 vertex_of,
                 ..choice.clone()
             };
-            if let Some(s) = evaluate(inst, &c) {
+            if let Some(s) = evaluate_against(inst, &c, &sol) {
                 if better(&s, &sol) {
                     (choice, sol) = (c, s);
                     improved = true;
