@@ -12,6 +12,7 @@ use crate::plan::{
 use crate::problem::{Problem, EXACT_TOLERANCE_MM};
 use crate::sim::Trajectory;
 use crate::verify::{self, Requirements, Verification};
+use rayon::prelude::*;
 use std::time::Instant;
 
 pub use crate::status::Status;
@@ -181,8 +182,8 @@ fn solve_with_room(
     let originals = options.len();
     if planner.whole_step_variants() && cand.choice.leg_boxes.is_none() {
         let whole: Vec<Candidate> = options
-            .iter()
-            .flat_map(|o| {
+            .par_iter()
+            .flat_map_iter(|o| {
                 continuous::whole_step_variants(&inst, &o.choice, &o.continuous)
                     .into_iter()
                     .map(|c| Candidate {
@@ -203,15 +204,18 @@ fn solve_with_room(
     let groups = [0..originals, originals..options.len()];
     let mut reports: Vec<(usize, Report)> = Vec::with_capacity(options.len() * splits.len());
     let mut tried: Vec<(crate::motion::Schedule, Vec<crate::geometry::Point>)> = Vec::new();
+    // Refits shared by every shortening of this problem's plans.
+    let fits = compact::FitCache::new();
     for (group, &split) in groups
         .iter()
         .flat_map(|g| splits.iter().map(move |s| (g, s)))
     {
         let mut ranked: Vec<(usize, Report)> = group
             .clone()
+            .into_par_iter()
             .map(|k| {
                 let report =
-                    whole_steps(problem, &inst, name, &options[k], split, false, ms(&clock));
+                    whole_steps(problem, &inst, name, &options[k], split, None, ms(&clock));
                 (k, report)
             })
             .collect();
@@ -234,7 +238,8 @@ fn solve_with_room(
         } else {
             1
         };
-        for (k, report) in ranked.iter_mut().take(few) {
+        let mut todo = Vec::with_capacity(few);
+        for (at, (_, report)) in ranked.iter().enumerate().take(few) {
             let key = report
                 .plan
                 .as_ref()
@@ -244,11 +249,29 @@ fn solve_with_room(
             }
             tried.extend(key);
             if report.status.verified() {
-                let shorter =
-                    whole_steps(problem, &inst, name, &options[*k], split, true, ms(&clock));
-                if shorter.status == report.status && shorter.steps() < report.steps() {
-                    *report = shorter;
-                }
+                todo.push(at);
+            }
+        }
+        let shortened: Vec<(usize, Report)> = todo
+            .into_par_iter()
+            .map(|at| {
+                let k = ranked[at].0;
+                let shorter = whole_steps(
+                    problem,
+                    &inst,
+                    name,
+                    &options[k],
+                    split,
+                    Some(&fits),
+                    ms(&clock),
+                );
+                (at, shorter)
+            })
+            .collect();
+        for (at, shorter) in shortened {
+            let report = &mut ranked[at].1;
+            if shorter.status == report.status && shorter.steps() < report.steps() {
+                *report = shorter;
             }
         }
         reports.extend(ranked);
@@ -307,7 +330,7 @@ const FITS_PER_STEP: usize = 3;
 /// the coils' limits (turns give way to aiming pivot steps, surplus tumbles and steps go):
 /// first fitting (A, B) alone; where verification refused what that found, again from its
 /// result with the robots' distances and walls in the fit (up to [`compact::MAX_ROOM_WORK`]).
-fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements) {
+fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements, cache: &compact::FitCache) {
     let single_mode = plan.schedule.steps.iter().all(|s| match s.primitive {
         crate::motion::Primitive::Pivot { mode, .. } => mode == 0,
         _ => true,
@@ -359,7 +382,7 @@ fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements) {
     let mut best: Option<crate::motion::Schedule> = None;
     let mut cut_by_refusals = false;
     for order in [compact::Order::DropsFirst, compact::Order::MergesFirst] {
-        let found = compact::shorten(&plain, &plan.schedule, order, fits, &mut accept);
+        let found = compact::shorten(&plain, &plan.schedule, order, fits, cache, &mut accept);
         cut_by_refusals |= found.cut_by_refusals;
         if let Some(s) = found.schedule {
             if best.as_ref().is_none_or(|b| s.len() < b.len()) {
@@ -372,7 +395,9 @@ fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements) {
     if cut_by_refusals && pair_work <= compact::MAX_ROOM_WORK {
         let from = best.as_ref().unwrap_or(&plan.schedule);
         let order = compact::Order::DropsFirst;
-        if let Some(s) = compact::shorten(&with_room, from, order, fits, &mut accept).schedule {
+        if let Some(s) =
+            compact::shorten(&with_room, from, order, fits, cache, &mut accept).schedule
+        {
             best = Some(s);
         }
     }
@@ -401,7 +426,7 @@ fn whole_steps(
     name: &str,
     cand: &Candidate,
     split: SplitOrder,
-    shorten_steps: bool,
+    shorten_with: Option<&compact::FitCache>,
     solve_ms: f64,
 ) -> Report {
     let mut plan = match build_plan(inst, cand, split) {
@@ -443,8 +468,8 @@ fn whole_steps(
             planned_error + EXACT_TOLERANCE_MM
         },
     };
-    if shorten_steps {
-        shorten(problem, &mut plan, &req);
+    if let Some(cache) = shorten_with {
+        shorten(problem, &mut plan, &req, cache);
     }
     let (verification, trajectory) = match verify::verify(
         &plan.robots,

@@ -24,6 +24,8 @@ use argmin::core::{CostFunction, Error, Executor, Gradient, State};
 use argmin::solver::linesearch::condition::ArmijoCondition;
 use argmin::solver::linesearch::BacktrackingLineSearch;
 use argmin::solver::quasinewton::LBFGS;
+use std::collections::HashMap;
+use std::sync::Mutex;
 
 /// What a compact schedule must do and within which limits.
 #[derive(Debug, Clone)]
@@ -527,6 +529,64 @@ fn shorter(prims: &[Prim], z: &[f64], goal: &Goal, order: Order) -> Vec<(Vec<Pri
     out
 }
 
+/// Refits already made, shared by the searches of one problem: the same shape from the same
+/// start often comes up again (both move orders begin alike, and options share schedules),
+/// and a refit depends on nothing else. Holds at most what the searches' fit budgets allow.
+#[derive(Debug, Default)]
+pub struct FitCache {
+    fits: Mutex<HashMap<Vec<u64>, Option<Vec<f64>>>>,
+}
+
+impl FitCache {
+    pub fn new() -> Self {
+        FitCache::default()
+    }
+
+    /// [`refit`], remembered.
+    fn refit(&self, prims: &[Prim], z0: Vec<f64>, goal: &Goal) -> Option<Vec<f64>> {
+        let key = fit_key(prims, &z0, goal);
+        if let Some(found) = self.fits.lock().ok().and_then(|m| m.get(&key).cloned()) {
+            return found;
+        }
+        let found = refit(prims, z0, goal);
+        if let Ok(mut m) = self.fits.lock() {
+            m.insert(key, found.clone());
+        }
+        found
+    }
+}
+
+/// Everything a refit depends on, bit for bit.
+fn fit_key(prims: &[Prim], z0: &[f64], goal: &Goal) -> Vec<u64> {
+    let mut key: Vec<u64> = [
+        goal.a.x,
+        goal.a.y,
+        goal.b.x,
+        goal.b.y,
+        goal.heading_deg,
+        goal.sweep_min_deg,
+        goal.sweep_max_deg,
+    ]
+    .iter()
+    .map(|v| v.to_bits())
+    .collect();
+    for p in prims {
+        key.extend(match *p {
+            Prim::Pivot { end, sign } => [0, end.to_bits(), sign.to_bits()],
+            Prim::Tumble { sense } => [1, sense.to_bits(), 0],
+            Prim::Turn => [2, 0, 0],
+        });
+    }
+    key.extend(z0.iter().map(|v| v.to_bits()));
+    if let Some(room) = &goal.room {
+        let points = room.starts.iter().chain(&room.half);
+        key.extend(points.flat_map(|p| [p.x.to_bits(), p.y.to_bits()]));
+        key.extend(room.seps.iter().chain(room.tumbles).map(|v| v.to_bits()));
+        key.push(room.min_distance_mm.to_bits());
+    }
+    key
+}
+
 /// Refit the variables of `prims` from `z0`; the variables if the residual vanishes.
 fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal) -> Option<Vec<f64>> {
     let (lo, hi) = (
@@ -602,6 +662,7 @@ pub fn shorten(
     schedule: &Schedule,
     order: Order,
     max_fits: usize,
+    cache: &FitCache,
     accept: &mut dyn FnMut(&Schedule) -> bool,
 ) -> Shortened {
     let mut out = Shortened {
@@ -620,7 +681,7 @@ pub fn shorten(
                 break 'rounds;
             }
             fits += 1;
-            if let Some(v) = refit(&p, v, goal) {
+            if let Some(v) = cache.refit(&p, v, goal) {
                 let s = schedule_of(&p, &v, goal);
                 if accept(&s) {
                     (prims, z) = (p, v);
@@ -694,9 +755,16 @@ mod tests {
         }
         let (a, b) = replay(&s, 0.0);
         let goal = plain_goal(a, b);
-        let short = shorten(&goal, &s, Order::DropsFirst, 100, &mut |_| true)
-            .schedule
-            .expect("a shorter schedule");
+        let short = shorten(
+            &goal,
+            &s,
+            Order::DropsFirst,
+            100,
+            &FitCache::new(),
+            &mut |_| true,
+        )
+        .schedule
+        .expect("a shorter schedule");
         assert!(short.len() < s.len(), "{} steps", short.len());
         let (fa, fb) = replay(&short, 0.0);
         assert!((fa - a).norm() < 1e-9 && (fb - b).norm() < 1e-9);
@@ -725,7 +793,7 @@ mod tests {
         let (a, b) = replay(&bent, 0.0);
         let goal = plain_goal(a, b);
         for order in [Order::DropsFirst, Order::MergesFirst] {
-            let short = shorten(&goal, &s, order, 100, &mut |_| true)
+            let short = shorten(&goal, &s, order, 100, &FitCache::new(), &mut |_| true)
                 .schedule
                 .expect("a shorter schedule");
             assert!(short.len() <= 12, "{order:?}: {} steps", short.len());
