@@ -214,14 +214,36 @@ pub fn least_step_bound(
         }
     }
     relaxed.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // Refined in order, as many at a time as there are threads: each refinement is cut off
+    // at the best found before its batch, and a refinement's result is exact below its
+    // cutoff, so the outcome is that of one at a time.
     let mut best: Option<usize> = None;
-    for (value, b_star, part) in relaxed {
+    let batch = rayon::current_num_threads().max(1);
+    let mut rest = relaxed.as_slice();
+    while !rest.is_empty() {
         let cutoff = best.unwrap_or(usize::MAX);
-        if value - ROUNDING_SLACK >= cutoff as f64 {
+        let open = rest
+            .iter()
+            .take(batch)
+            .take_while(|(value, _, _)| value - ROUNDING_SLACK < cutoff as f64)
+            .count();
+        if open == 0 {
             break;
         }
-        let k = refine(inst, part, error_sq, b_star, cutoff)?;
-        best = Some(best.map_or(k, |b| b.min(k)));
+        let found: Vec<Result<usize, BoundFailure>> = rest[..open]
+            .par_iter()
+            .map(|&(_, b_star, part)| refine(inst, part, error_sq, b_star, cutoff))
+            .collect();
+        // Taken in order: one that one at a time would have skipped (past the best of those
+        // before it) is dropped, its failure too.
+        for (&(value, _, _), k) in rest.iter().zip(found) {
+            if value - ROUNDING_SLACK >= best.unwrap_or(usize::MAX) as f64 {
+                return Ok(best);
+            }
+            let k = k?;
+            best = Some(best.map_or(k, |b| b.min(k)));
+        }
+        rest = &rest[open..];
     }
     Ok(best)
 }
