@@ -31,6 +31,7 @@ use super::continuous::{min_radius, pose_bounds, start_in_region, Choice, EXACT_
 use super::detour;
 use super::instance::Instance;
 use crate::geometry::Point;
+use crate::problem::StartRegion;
 use crate::sim::heading_vector;
 use crate::solver::{Linear, Program, SolveStatus};
 use rayon::prelude::*;
@@ -173,79 +174,196 @@ pub fn step_bound(inst: &Instance, choice: &Choice, error_sq: f64) -> Result<usi
 
 /// The least [`step_bound`] over `choices`; `None` when no choice admits a plan. Choices are
 /// taken in the order of their continuous bounds, and the search stops at the first whose
-/// continuous bound reaches the best integer bound found.
+/// continuous bound reaches the best integer bound found. `known`: the choices' continuous
+/// bounds as far as they are solved (used when every choice is one piece).
 pub fn least_step_bound(
     inst: &Instance,
     choices: &[&Choice],
     error_sq: f64,
-    known: Option<&[Result<(f64, f64), BoundFailure>]>,
+    known: Option<RelaxedValues>,
 ) -> Result<Option<usize>, BoundFailure> {
     let (sectors, symmetry) = sectors(inst);
     let images = symmetry.map(|s| closure(choices, &s));
-    // Continuous bounds already solved ([`relaxed_values`]) serve when every choice is one piece.
     let known = known.filter(|k| images.is_none() && sectors == [None] && k.len() == choices.len());
     let choices: Vec<&Choice> = match &images {
         Some(images) => images.iter().collect(),
         None => choices.to_vec(),
     };
-    // Every piece's continuous bound, in parallel (each is its own program).
-    let pieces: Vec<(usize, Part)> = choices
+    let pieces: Vec<Part> = choices
         .iter()
-        .enumerate()
-        .flat_map(|(k, &choice)| {
-            sectors
-                .iter()
-                .map(move |&sector| (k, Part { choice, sector }))
-        })
+        .flat_map(|&choice| sectors.iter().map(move |&sector| Part { choice, sector }))
         .collect();
-    let values: Vec<Result<(f64, f64), BoundFailure>> = pieces
-        .par_iter()
-        .map(|&(k, part)| match known {
-            Some(values) => values[k].clone(),
-            None => solve(inst, part, error_sq, Goal::Relaxed),
-        })
-        .collect();
-    let mut relaxed = Vec::with_capacity(pieces.len());
-    for ((_, part), value) in pieces.into_iter().zip(values) {
-        match value {
-            Ok((value, b_star)) => relaxed.push((value, b_star, part)),
-            Err(BoundFailure::Infeasible) => {}
-            Err(e) => return Err(e),
-        }
-    }
-    relaxed.sort_by(|x, y| x.0.total_cmp(&y.0));
-    // Refined in order, as many at a time as there are threads: each refinement is cut off
-    // at the best found before its batch, and a refinement's result is exact below its
-    // cutoff, so the outcome is that of one at a time.
+    let mut values = match known {
+        Some(values) => values,
+        None => RelaxedValues::of_parts(inst, &pieces, error_sq),
+    };
+    // Refined in order of their continuous bounds, as many at a time as there are threads:
+    // each refinement is cut off at the best found before its batch, and a refinement's
+    // result is exact below its cutoff, so the outcome is that of one at a time. Pieces not
+    // yet solved are solved once their floor is below the best.
     let mut best: Option<usize> = None;
     let batch = rayon::current_num_threads().max(1);
-    let mut rest = relaxed.as_slice();
-    while !rest.is_empty() {
-        let cutoff = best.unwrap_or(usize::MAX);
-        let open = rest
-            .iter()
-            .take(batch)
-            .take_while(|(value, _, _)| value - ROUNDING_SLACK < cutoff as f64)
-            .count();
-        if open == 0 {
+    let mut done = vec![false; pieces.len()];
+    loop {
+        let cutoff = best.map_or(f64::INFINITY, |b| b as f64);
+        // Solved, unrefined pieces that may refine below the best, by value.
+        let mut open: Vec<(f64, f64, usize)> = Vec::new();
+        for (k, _) in done.iter().enumerate().filter(|(_, d)| !**d) {
+            match values.get(k) {
+                Some(Ok((value, b_star))) if value - ROUNDING_SLACK < cutoff => {
+                    open.push((*value, *b_star, k))
+                }
+                Some(Err(e)) if *e != BoundFailure::Infeasible => return Err(e.clone()),
+                _ => {}
+            }
+        }
+        open.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.2.cmp(&y.2)));
+        // Unsolved pieces whose floor is below the next value are solved first.
+        let next = values.next_floor().filter(|f| f - ROUNDING_SLACK < cutoff);
+        if let Some(f) = next {
+            if open.first().is_none_or(|o| f <= o.0) {
+                let limit = open.first().map_or(f, |o| o.0);
+                values.solve_below(inst, &pieces, limit, batch);
+                continue;
+            }
+        }
+        if open.is_empty() {
             break;
         }
-        let found: Vec<Result<usize, BoundFailure>> = rest[..open]
+        let take = open.len().min(batch);
+        let cut = best.unwrap_or(usize::MAX);
+        let found: Vec<Result<usize, BoundFailure>> = open[..take]
             .par_iter()
-            .map(|&(_, b_star, part)| refine(inst, part, error_sq, b_star, cutoff))
+            .map(|&(_, b_star, k)| refine(inst, pieces[k], error_sq, b_star, cut))
             .collect();
         // Taken in order: one that one at a time would have skipped (past the best of those
         // before it) is dropped, its failure too.
-        for (&(value, _, _), k) in rest.iter().zip(found) {
-            if value - ROUNDING_SLACK >= best.unwrap_or(usize::MAX) as f64 {
-                return Ok(best);
+        for (&(value, _, k), found) in open.iter().zip(found) {
+            if value - ROUNDING_SLACK >= best.map_or(f64::INFINITY, |b| b as f64) {
+                break;
             }
-            let k = k?;
-            best = Some(best.map_or(k, |b| b.min(k)));
+            done[k] = true;
+            let found = found?;
+            best = Some(best.map_or(found, |b| b.min(found)));
         }
-        rest = &rest[open..];
     }
     Ok(best)
+}
+
+/// The continuous bounds of a list of choices ([`relaxed_values`]), solved lazily: each
+/// choice has a closed-form floor ([`pivot_bound`]) below its value, and only the choices
+/// whose floor is below a limit are solved (in parallel).
+#[derive(Debug, Clone)]
+pub struct RelaxedValues {
+    values: Vec<Option<Result<(f64, f64), BoundFailure>>>,
+    floors: Vec<f64>,
+    /// Unsolved choices, by floor (then index).
+    pending: std::collections::VecDeque<usize>,
+    error_sq: f64,
+}
+
+impl RelaxedValues {
+    /// The bounds of `choices` within squared error `error_sq`, none solved yet.
+    pub fn new(inst: &Instance, choices: &[&Choice], error_sq: f64) -> Self {
+        let floors: Vec<f64> = choices
+            .par_iter()
+            .map(|c| {
+                if error_sq <= EXACT_ERROR_SQ {
+                    pivot_bound(inst, c)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..choices.len()).collect();
+        order.sort_by(|&a, &b| floors[a].total_cmp(&floors[b]).then(a.cmp(&b)));
+        RelaxedValues {
+            values: vec![None; choices.len()],
+            floors,
+            pending: order.into(),
+            error_sq,
+        }
+    }
+
+    /// Every piece solved at once (no floors).
+    fn of_parts(inst: &Instance, parts: &[Part], error_sq: f64) -> Self {
+        let values = parts
+            .par_iter()
+            .map(|&part| Some(solve(inst, part, error_sq, Goal::Relaxed)))
+            .collect();
+        RelaxedValues {
+            values,
+            floors: vec![0.0; parts.len()],
+            pending: Default::default(),
+            error_sq,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    /// Choice `k`'s bound, if solved.
+    pub fn get(&self, k: usize) -> Option<&Result<(f64, f64), BoundFailure>> {
+        self.values[k].as_ref()
+    }
+
+    /// The least floor of the unsolved choices.
+    pub fn next_floor(&self) -> Option<f64> {
+        self.pending.front().map(|&k| self.floors[k])
+    }
+
+    /// Solve every unsolved choice whose floor is at most `limit`, and at least `at_least`
+    /// of them (the lowest floors first); returns the indices solved.
+    pub fn solve_below<P: Piece>(
+        &mut self,
+        inst: &Instance,
+        choices: &[P],
+        limit: f64,
+        at_least: usize,
+    ) -> Vec<usize> {
+        let mut take = Vec::new();
+        while let Some(&k) = self.pending.front() {
+            if self.floors[k] > limit && take.len() >= at_least {
+                break;
+            }
+            take.push(k);
+            self.pending.pop_front();
+        }
+        let error_sq = self.error_sq;
+        let solved: Vec<_> = take
+            .par_iter()
+            .map(|&k| solve(inst, choices[k].part(), error_sq, Goal::Relaxed))
+            .collect();
+        for (&k, v) in take.iter().zip(solved) {
+            self.values[k] = Some(v);
+        }
+        take
+    }
+}
+
+/// What [`RelaxedValues`] solves: a choice (one piece, no sector) or a piece.
+pub trait Piece: Sync {
+    fn part(&self) -> Part<'_>;
+}
+
+impl Piece for &Choice {
+    fn part(&self) -> Part<'_> {
+        Part {
+            choice: self,
+            sector: None,
+        }
+    }
+}
+
+impl Piece for Part<'_> {
+    fn part(&self) -> Part<'_> {
+        *self
+    }
 }
 
 /// Each choice's continuous bound (in parallel) without rotation sectors: the least `|A| /
@@ -257,21 +375,100 @@ pub fn relaxed_values(
     choices: &[&Choice],
     error_sq: f64,
 ) -> Vec<Result<(f64, f64), BoundFailure>> {
-    choices
-        .par_iter()
-        .map(|&choice| {
-            let part = Part {
-                choice,
-                sector: None,
-            };
-            solve(inst, part, error_sq, Goal::Relaxed)
+    let mut values = RelaxedValues::new(inst, choices, error_sq);
+    values.solve_below(inst, choices, f64::INFINITY, 0);
+    values.values.into_iter().flatten().collect()
+}
+
+/// A closed-form lower bound on [`relaxed_values`] (exact plans only): `w |A|` at the least
+/// `|A|` the robots' pairwise offsets allow. With equal tumble lengths, `c - t B` is common
+/// to all robots, so robots i and j differ only by `r (w_i - w_j) - (s_i - s_j) A` with
+/// `w_k` the turned unit vertex; their starts' boxes (a given start, the start region's
+/// bounding box within the walls) bound that difference per axis, and so each axis of A to
+/// an interval (the pattern's scale relaxed to its range pair by pair). `INFINITY` when the
+/// intervals exclude every A; zero where nothing closed-form applies (a free rotation,
+/// unequal tumble lengths).
+pub fn pivot_bound(inst: &Instance, choice: &Choice) -> f64 {
+    let rot = inst.rotation_deg;
+    let robots = &choice.robots;
+    let t0 = robots.first().map_or(0.0, |r| r.tumble_length);
+    if !rot.is_fixed() || robots.iter().any(|r| (r.tumble_length - t0).abs() > 1e-12) {
+        return 0.0;
+    }
+    let u = heading_vector(rot.min);
+    let (r_lo, r_hi) = (min_radius(inst), inst.radius.max);
+    let ws = inst.workspace;
+    // Each start's box per axis.
+    let boxes: Vec<[(f64, f64); 2]> = robots
+        .iter()
+        .enumerate()
+        .map(|(i, robot)| {
+            let half = 0.5 * robot.footprint.width.min(robot.footprint.length);
+            let h = [ws.width / 2.0 - half, ws.height / 2.0 - half];
+            match (inst.slots[i].start, inst.start_region) {
+                (Some(p0), _) => [(p0.x, p0.x), (p0.y, p0.y)],
+                (None, Some(region)) => {
+                    let (lo, hi) = match region {
+                        StartRegion::Rectangle { min, max } => (min, max),
+                        StartRegion::Segment { from, to } => (
+                            Point::new(from.x.min(to.x), from.y.min(to.y)),
+                            Point::new(from.x.max(to.x), from.y.max(to.y)),
+                        ),
+                    };
+                    [
+                        (lo.x.max(-h[0]), hi.x.min(h[0])),
+                        (lo.y.max(-h[1]), hi.y.min(h[1])),
+                    ]
+                }
+                (None, None) => [(-h[0], h[0]), (-h[1], h[1])],
+            }
         })
-        .collect()
+        .collect();
+    let turned: Vec<Point> = choice
+        .vertex_of
+        .iter()
+        .map(|&k| super::instance::similar(u, inst.vertices[k]))
+        .collect();
+    let mut least = [0.0f64; 2];
+    for axis in 0..2 {
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for i in 0..robots.len() {
+            for j in i + 1..robots.len() {
+                let ds = robots[i].primary_separation() - robots[j].primary_separation();
+                let d = turned[i][axis] - turned[j][axis];
+                let (rd_lo, rd_hi) = ((r_lo * d).min(r_hi * d), (r_lo * d).max(r_hi * d));
+                // ds A = r d - (p_i - p_j), p_i - p_j within the boxes' difference.
+                let (bi, bj) = (boxes[i][axis], boxes[j][axis]);
+                let (v_lo, v_hi) = (rd_lo - (bi.1 - bj.0), rd_hi - (bi.0 - bj.1));
+                if ds.abs() < 1e-12 {
+                    if v_lo > 1e-9 || v_hi < -1e-9 {
+                        return f64::INFINITY;
+                    }
+                    continue;
+                }
+                let (a, b) = (v_lo / ds, v_hi / ds);
+                lo = lo.max(a.min(b));
+                hi = hi.min(a.max(b));
+            }
+        }
+        if lo > hi + 1e-9 {
+            return f64::INFINITY;
+        }
+        least[axis] = if lo > 0.0 {
+            lo
+        } else if hi < 0.0 {
+            -hi
+        } else {
+            0.0
+        };
+    }
+    // Slack for the solver's tolerances: the bound must not exceed the solved value.
+    (inst.pivot_cost() * least[0].hypot(least[1]) * (1.0 - 1e-6) - 1e-6).max(0.0)
 }
 
 /// One convex piece of a choice's allowed set: the choice, and its rotation sector if any.
 #[derive(Clone, Copy)]
-struct Part<'a> {
+pub struct Part<'a> {
     choice: &'a Choice,
     sector: Option<Sector>,
 }
@@ -517,5 +714,40 @@ mod tests {
         assert!(symmetry(&inst).is_none());
         let (sectors, _) = sectors(&inst);
         assert_eq!(sectors, vec![None]);
+    }
+
+    #[test]
+    fn the_closed_form_floor_stays_below_every_choices_bound_program() {
+        for file in ["triangle.toml", "square.toml", "pentagon.toml", "hexagon.toml"] {
+            let inst = instance(file);
+            let (choices, whole) = crate::plan::exact::all_choices(&inst, 5_000);
+            assert!(whole, "{file}");
+            let choices: Vec<&Choice> = choices.iter().collect();
+            let values = relaxed_values(&inst, &choices, 0.0);
+            let mut positive = 0;
+            for (c, v) in choices.iter().zip(&values) {
+                let floor = pivot_bound(&inst, c);
+                if let Ok((value, _)) = v {
+                    assert!(floor <= value + 1e-9, "{file}: floor {floor} above {value}");
+                } else {
+                    // An infeasible bound program may have any floor; a finite one is fine.
+                    assert!(v == &Err(BoundFailure::Infeasible) || floor == 0.0);
+                }
+                positive += usize::from(floor > 0.0);
+            }
+            assert!(positive > 0, "{file}: the floor says something");
+        }
+    }
+
+    #[test]
+    fn lazily_solved_bounds_give_the_same_duration_bound() {
+        let inst = instance("pentagon.toml");
+        let (choices, _) = crate::plan::exact::all_choices(&inst, 5_000);
+        let choices: Vec<&Choice> = choices.iter().collect();
+        let eager = least_step_bound(&inst, &choices, 0.0, None).unwrap();
+        let lazy = RelaxedValues::new(&inst, &choices, 0.0);
+        let lazily = least_step_bound(&inst, &choices, 0.0, Some(lazy)).unwrap();
+        assert!(eager.is_some());
+        assert_eq!(eager, lazily);
     }
 }

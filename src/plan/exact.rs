@@ -178,21 +178,47 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
     let eligible: Vec<&Choice> = eligible_idx.iter().map(|&k| &choices[k]).collect();
     // With every plan exact and no least radius to linearise, each choice's bound program (a
     // relaxation of its continuous model) orders the search and cuts it off once it passes
-    // the best `keep + 1` times; the same values then serve the duration bound.
+    // the best `keep + 1` times; the same values then serve the duration bound. They are
+    // solved lazily: a choice's closed-form floor below them says when it may come next.
     let prunable = bound == 0.0 && continuous::first_round_relaxes(inst);
-    let relaxed = prunable.then(|| bound::relaxed_values(inst, &eligible, 0.0));
-    let mut order: Vec<usize> = (0..eligible_idx.len()).collect();
-    if let Some(values) = &relaxed {
-        // Unsolved first (nothing is known), infeasible last.
-        let key = |j: &usize| match &values[*j] {
-            Ok((v, _)) => *v,
-            Err(bound::BoundFailure::Infeasible) => f64::INFINITY,
-            Err(_) => f64::NEG_INFINITY,
-        };
-        order.sort_by(|a, b| key(a).total_cmp(&key(b)));
-    }
+    let mut relaxed = prunable.then(|| bound::RelaxedValues::new(inst, &eligible, 0.0));
+    // Unsolved first (nothing is known), infeasible last.
+    let key = |v: &Result<(f64, f64), bound::BoundFailure>| match v {
+        Ok((v, _)) => *v,
+        Err(bound::BoundFailure::Infeasible) => f64::INFINITY,
+        Err(_) => f64::NEG_INFINITY,
+    };
+    // Choices in the order of their bounds (all of them, in list order, without bounds):
+    // solved ones wait in `ready`, sorted; a choice is taken once no unsolved one's floor is
+    // below its bound.
+    let batch = 2 * rayon::current_num_threads().max(1);
+    let mut ready: std::collections::VecDeque<usize> = match &relaxed {
+        Some(_) => Default::default(),
+        None => (0..eligible.len()).collect(),
+    };
+    let mut taken = vec![false; eligible.len()];
     let surcharge = 1.0 + continuous::OPTIONAL_SURCHARGE;
-    for j in order {
+    loop {
+        if let Some(values) = relaxed.as_mut() {
+            let next = ready.front().and_then(|&j| values.get(j)).map(key);
+            if let Some(f) = values.next_floor() {
+                if next.is_none_or(|v| f <= v) {
+                    values.solve_below(inst, &eligible, next.unwrap_or(f), batch);
+                    let mut solved: Vec<usize> = (0..eligible.len())
+                        .filter(|&j| values.get(j).is_some())
+                        .collect();
+                    solved.retain(|&j| !taken[j]);
+                    solved.sort_by(|&a, &b| {
+                        let (ka, kb) = (key(values.get(a).unwrap()), key(values.get(b).unwrap()));
+                        ka.total_cmp(&kb).then(a.cmp(&b))
+                    });
+                    ready = solved.into();
+                    continue;
+                }
+            }
+        }
+        let Some(j) = ready.pop_front() else { break };
+        taken[j] = true;
         let c = eligible[j];
         let Some((e, state)) = &errors[eligible_idx[j]] else {
             continue;
@@ -202,7 +228,8 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
         }
         let relaxed_value = relaxed
             .as_ref()
-            .and_then(|v| v[j].as_ref().ok())
+            .and_then(|v| v.get(j))
+            .and_then(|v| v.as_ref().ok())
             .map(|&(v, _)| v);
         if relaxed_value
             .is_some_and(|v| kept.len() > keep && v - 1e-6 > kept[keep] * surcharge + 1e-9)
@@ -257,7 +284,7 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
     ranked.truncate(keep);
     let cut = cut || inst.out_of_time();
     let step_bound = if !cut {
-        bound::least_step_bound(inst, &eligible, sol.error_sq, relaxed.as_deref())
+        bound::least_step_bound(inst, &eligible, sol.error_sq, relaxed)
             .ok()
             .flatten()
     } else {
