@@ -718,7 +718,12 @@ mod tests {
 
     #[test]
     fn the_closed_form_floor_stays_below_every_choices_bound_program() {
-        for file in ["triangle.toml", "square.toml", "pentagon.toml", "hexagon.toml"] {
+        for file in [
+            "triangle.toml",
+            "square.toml",
+            "pentagon.toml",
+            "hexagon.toml",
+        ] {
             let inst = instance(file);
             let (choices, whole) = crate::plan::exact::all_choices(&inst, 5_000);
             assert!(whole, "{file}");

@@ -90,6 +90,8 @@ struct ShapeFit<'a> {
     /// Evaluations left: a line search that stalls on rounding (or meets a non-finite
     /// point) is stopped by an error, which ends the fit with its best point so far.
     budget: std::cell::Cell<usize>,
+    /// The last point evaluated and its evaluation.
+    last: std::cell::RefCell<Option<(Vec<f64>, Evaluation)>>,
 }
 
 /// Most cost and gradient evaluations of one fit.
@@ -279,6 +281,23 @@ impl ShapeFit<'_> {
     }
 }
 
+impl ShapeFit<'_> {
+    /// `part` of the evaluation at `z`, evaluated once for a cost and the gradient at the same
+    /// point (a line search's accepted point).
+    fn remembered<T>(&self, z: &[f64], part: impl Fn(&Evaluation) -> T) -> T {
+        let mut last = self.last.borrow_mut();
+        if let Some((at, e)) = last.as_ref() {
+            if at.as_slice() == z {
+                return part(e);
+            }
+        }
+        let e = self.evaluate(z);
+        let out = part(&e);
+        *last = Some((z.to_vec(), e));
+        out
+    }
+}
+
 /// What [`ShapeFit::evaluate`] returns.
 struct Evaluation {
     cost: f64,
@@ -292,7 +311,7 @@ impl CostFunction for ShapeFit<'_> {
     type Output = f64;
     fn cost(&self, z: &Vec<f64>) -> Result<f64, Error> {
         self.spend(z)?;
-        Ok(self.evaluate(z).cost)
+        Ok(self.remembered(z, |e| e.cost))
     }
 }
 
@@ -301,7 +320,7 @@ impl Gradient for ShapeFit<'_> {
     type Gradient = Vec<f64>;
     fn gradient(&self, z: &Vec<f64>) -> Result<Vec<f64>, Error> {
         self.spend(z)?;
-        Ok(self.evaluate(z).grad)
+        Ok(self.remembered(z, |e| e.grad.clone()))
     }
 }
 
@@ -599,6 +618,7 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal) -> Option<Vec<f64>> {
         mid: 0.5 * (lo + hi),
         half: 0.5 * (hi - lo),
         budget: std::cell::Cell::new(MAX_EVALUATIONS),
+        last: std::cell::RefCell::new(None),
     };
     let small = |z: &[f64]| {
         let r = problem().evaluate(z).residual;
@@ -847,6 +867,7 @@ mod tests {
             mid: 25f64.to_radians(),
             half: 15f64.to_radians(),
             budget: std::cell::Cell::new(usize::MAX),
+            last: Default::default(),
         };
         let z: Vec<f64> = z
             .iter()
@@ -861,6 +882,7 @@ mod tests {
         let without = ShapeFit {
             goal: &bare,
             budget: std::cell::Cell::new(usize::MAX),
+            last: Default::default(),
             ..fit
         };
         assert!(
