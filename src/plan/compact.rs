@@ -230,10 +230,14 @@ impl ShapeFit<'_> {
                 weighted_k[k] += w[c] * (p1[k + 1][c] + p0[k + 1][c]);
             }
         };
+        let need = room.min_distance_mm + ROOM_SLACK_MM;
+        let mut at = vec![Point::zeros(); n];
         for (k, &(a, b)) in stations.iter().enumerate() {
-            let at = |i: usize| room.starts[i] + room.seps[i] * a + room.tumbles[i] * b;
+            for (i, p) in at.iter_mut().enumerate() {
+                *p = room.starts[i] + room.seps[i] * a + room.tumbles[i] * b;
+            }
             for i in 0..n {
-                let p = at(i);
+                let p = at[i];
                 for (axis, dir) in [(0, Point::new(1.0, 0.0)), (1, Point::new(0.0, 1.0))] {
                     let (x, h) = (p[axis], room.half[i][axis] - ROOM_SLACK_MM);
                     if x.abs() > h {
@@ -250,10 +254,12 @@ impl ShapeFit<'_> {
                     if ds.abs() < 1e-12 && dt.abs() < 1e-12 {
                         continue;
                     }
-                    let d = at(i) - at(j);
-                    let need = room.min_distance_mm + ROOM_SLACK_MM;
+                    let d = p - at[j];
+                    if d.norm_squared() >= need * need {
+                        continue;
+                    }
                     let len = d.norm();
-                    if len < need && len > 1e-12 {
+                    if len > 1e-12 {
                         penalise(k, need - len, d / len, ds, dt);
                     }
                 }
