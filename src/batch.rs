@@ -310,18 +310,7 @@ fn solve_one(problem: &Problem, name: &str, settings: &Settings) -> Outcome {
         };
     };
     let solved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        use std::sync::atomic::Ordering::Relaxed;
-        let st = &crate::solver::STATS;
-        let before: Vec<u64> = st.iter().map(|a| a.load(Relaxed)).collect();
         let report = pipeline::solve(problem, p.as_ref());
-        let d: Vec<u64> = st
-            .iter()
-            .zip(&before)
-            .map(|(a, b)| a.load(Relaxed) - b)
-            .collect();
-        if std::env::var("MS_STATS").is_ok() {
-            eprintln!("{} {name}: {:.1} ms, {} solves, {:.1} ms in solves, {:.1} it/solve, {:.0} vars, {:.0} rows, setup {:.1} ms", problem.name, report.solve_ms, d[0], d[1] as f64 / 1e6, d[2] as f64 / d[0].max(1) as f64, d[3] as f64 / d[0].max(1) as f64, d[4] as f64 / d[0].max(1) as f64, d[5] as f64 / 1e6);
-        }
         let exported = match &settings.out {
             Some(dir) => {
                 export::write_report_dir(&dir.join(&problem.name).join(name), problem, &report)

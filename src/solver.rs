@@ -8,9 +8,6 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
-pub static STATS: [std::sync::atomic::AtomicU64; 6] =
-    [const { std::sync::atomic::AtomicU64::new(0) }; 6];
-
 /// A linear expression: (variable index, coefficient) pairs.
 pub type Linear = Vec<(usize, f64)>;
 
@@ -195,19 +192,6 @@ impl Program {
             .max_iter(settings.max_iter)
             .time_limit(settings.time_limit_s.unwrap_or(f64::INFINITY))
             .direct_solve_method(settings.direct_solve_method.to_string())
-            .iterative_refinement_max_iter(
-                std::env::var("MS_IR")
-                    .ok()
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or(10),
-            )
-            .iterative_refinement_reltol(
-                std::env::var("MS_IRTOL")
-                    .ok()
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or(1e-13),
-            )
-            .equilibrate_enable(std::env::var("MS_NOEQ").is_err())
             .build();
         let failed = |detail: String| Solution {
             status: SolveStatus::Failed,
@@ -218,54 +202,12 @@ impl Program {
         let Ok(settings) = settings else {
             return failed("invalid solver settings".into());
         };
-        let t_setup = std::time::Instant::now();
         let mut solver = match DefaultSolver::new(&p, &self.q, &a, &b, &cones, settings) {
             Ok(s) => s,
             Err(e) => return failed(format!("solver setup: {e:?}")),
         };
-        if std::env::var("MS_HASH").is_ok() {
-            use std::hash::{Hash, Hasher};
-            let mut h = std::collections::hash_map::DefaultHasher::new();
-            for v in self
-                .q
-                .iter()
-                .chain(&b)
-                .chain(a.nzval.iter())
-                .chain(p.nzval.iter())
-            {
-                v.to_bits().hash(&mut h);
-            }
-            a.rowval.hash(&mut h);
-            a.colptr.hash(&mut h);
-            eprintln!("H {:x}", h.finish());
-        }
-        if std::env::var("MS_CONES").is_ok() {
-            let mut sizes: Vec<usize> = self.soc.iter().map(|b| b.len()).collect();
-            sizes.sort();
-            eprintln!(
-                "vars {n} zero {} nonneg {} soc {:?} nnzA {} nnzP {}",
-                self.zero.len(),
-                self.nonneg.len(),
-                sizes,
-                a.nnz(),
-                p.nnz()
-            );
-        }
-        STATS[5].fetch_add(
-            t_setup.elapsed().as_nanos() as u64,
-            std::sync::atomic::Ordering::Relaxed,
-        );
-        let t0 = std::time::Instant::now();
         solver.solve();
         let sol = &solver.solution;
-        {
-            use std::sync::atomic::Ordering::Relaxed;
-            STATS[0].fetch_add(1, Relaxed);
-            STATS[1].fetch_add(t0.elapsed().as_nanos() as u64, Relaxed);
-            STATS[2].fetch_add(sol.iterations as u64, Relaxed);
-            STATS[3].fetch_add(n as u64, Relaxed);
-            STATS[4].fetch_add(b.len() as u64, Relaxed);
-        }
         let status = match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => SolveStatus::Solved,
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
