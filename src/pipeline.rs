@@ -180,7 +180,8 @@ fn solve_with_room(
     // Variants made for whole steps, ranked and shortened on their own, so they never take an
     // original's place.
     let originals = options.len();
-    if planner.whole_step_variants() && cand.choice.leg_boxes.is_none() {
+    let variants_up_to = planner.whole_step_variants();
+    if variants_up_to.is_some_and(|k| inst.n() <= k) && cand.choice.leg_boxes.is_none() {
         let whole: Vec<Candidate> = options
             .par_iter()
             .flat_map_iter(|o| {
@@ -196,7 +197,7 @@ fn solve_with_room(
     }
     // Each group in whole steps with either way of splitting legs (planners that take the
     // variants: the search that shortens them is greedy).
-    let splits: &[SplitOrder] = if planner.whole_step_variants() {
+    let splits: &[SplitOrder] = if variants_up_to.is_some() {
         &[SplitOrder::Mirror, SplitOrder::LeastTurn]
     } else {
         &[SplitOrder::Mirror]

@@ -315,8 +315,8 @@ impl Planner for Exact {
         1 + self.runners_up
     }
 
-    fn whole_step_variants(&self) -> bool {
-        true
+    fn whole_step_variants(&self) -> Option<usize> {
+        Some(usize::MAX)
     }
 
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {

@@ -97,11 +97,12 @@ pub trait Planner: Sync {
         1
     }
 
-    /// Whether the pipeline also tries variants of the planner's continuous solutions made for
-    /// whole steps ([`continuous::whole_step_variants`]): for planners whose solutions come
-    /// from the continuous model. Default false.
-    fn whole_step_variants(&self) -> bool {
-        false
+    /// Up to how many robots the pipeline also tries variants of the planner's continuous
+    /// solutions made for whole steps ([`continuous::whole_step_variants`]) and both ways of
+    /// splitting a leg: for planners whose solutions come from the continuous model (the
+    /// splits at every size, the variants up to the limit). Default `None`: neither.
+    fn whole_step_variants(&self) -> Option<usize> {
+        None
     }
 }
 

@@ -47,6 +47,11 @@ pub struct Relaxed {
     pub reassign_rounds: usize,
     /// Runners-up handed on to be made in whole steps. Default 3.
     pub runners_up: usize,
+    /// Largest swarm whose plans are also tried as whole-step variants. Default 20: on 16
+    /// generated instances of 50 and 100 robots the variants never shortened a plan, and they
+    /// cost 8-16 conic solves (two thirds of the time at 100 robots); at 10 and 20 robots
+    /// they saved a step on each of 8 designed-start instances.
+    pub variants_up_to: usize,
 }
 
 impl Default for Relaxed {
@@ -61,6 +66,7 @@ impl Default for Relaxed {
             dive_solves_per_robot: 4,
             reassign_rounds: 8,
             runners_up: 3,
+            variants_up_to: 20,
         }
     }
 }
@@ -144,8 +150,8 @@ impl Planner for Relaxed {
         super::ignores_obstacles(problem)
     }
 
-    fn whole_step_variants(&self) -> bool {
-        true
+    fn whole_step_variants(&self) -> Option<usize> {
+        Some(self.variants_up_to)
     }
 
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {

@@ -7,6 +7,7 @@ use crate::plan::continuous::{self, min_radius, start_in_region, Choice, EXACT_E
 use crate::plan::instance::Instance;
 use crate::sim::heading_vector;
 use crate::solver::{Linear, Program, SolveStatus};
+use rayon::prelude::*;
 
 /// Discrete choices fixed while diving: a kind per open slot, a vertex per slot.
 #[derive(Debug, Clone)]
@@ -436,26 +437,30 @@ impl Sectors {
 /// error.
 pub(super) fn relax_all(inst: &Instance, fix: &Fixings, sec: &Sectors) -> Vec<Relaxation> {
     let starts_given = inst.slots.iter().any(|s| s.start.is_some());
-    let mut out = Vec::new();
-    for sa in &sec.a {
-        for sm in &sec.m {
+    let pairs: Vec<_> = sec
+        .a
+        .iter()
+        .flat_map(|sa| sec.m.iter().map(move |sm| (sa, sm)))
+        .collect();
+    // Each pair of sectors is its own program: solved in parallel, kept in order.
+    let mut out: Vec<Relaxation> = pairs
+        .par_iter()
+        .filter_map(|&(sa, sm)| {
             let sm = sm.as_ref().map(|(s, h)| (s, *h));
             let goal = if starts_given {
                 Goal::Error
             } else {
                 Goal::Time
             };
-            let Some(mut r) = relax(inst, fix, goal, sa.as_ref(), sm) else {
-                continue;
-            };
+            let r = relax(inst, fix, goal, sa.as_ref(), sm)?;
             if starts_given && r.error_sq <= EXACT_ERROR_SQ {
                 if let Some(t) = relax(inst, fix, Goal::Time, sa.as_ref(), sm) {
-                    r = t;
+                    return Some(t);
                 }
             }
-            out.push(r);
-        }
-    }
+            Some(r)
+        })
+        .collect();
     let key = |r: &Relaxation| (r.time.is_none(), r.time.unwrap_or(0.0), r.error_sq);
     out.sort_by(|x, y| {
         let (kx, ky) = (key(x), key(y));
