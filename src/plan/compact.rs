@@ -246,7 +246,7 @@ impl ShapeFit<'_> {
                         penalise(k, x.abs() - h, -sign * dir, room.seps[i], room.tumbles[i]);
                     }
                 }
-                for j in i + 1..n {
+                for (j, &q) in at.iter().enumerate().skip(i + 1) {
                     let (ds, dt) = (
                         room.seps[i] - room.seps[j],
                         room.tumbles[i] - room.tumbles[j],
@@ -254,7 +254,7 @@ impl ShapeFit<'_> {
                     if ds.abs() < 1e-12 && dt.abs() < 1e-12 {
                         continue;
                     }
-                    let d = p - at[j];
+                    let d = p - q;
                     if d.norm_squared() >= need * need {
                         continue;
                     }
