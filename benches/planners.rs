@@ -5,10 +5,15 @@
 //! is solved once and its status printed (`solved`, `approximate`, `failed verification`, ...),
 //! so the times can be read with what they bought.
 //!
-//! Sizes: `relaxed` and `leader` run n = 3, 4, 5, 6, 10, 20, 50, 100. `exact` runs n = 3..=6
+//! Sizes: `relaxed` and `leader` run n = 3, 4, 5, 6, 10, 20, 50, 100, and `relaxed` also a
+//! designed-start instance of n = 1000 (`relaxed/designed/1000`). `exact` runs n = 3..=6
 //! only: it enumerates every kind sequence and (with given starts) every assignment, which is
 //! about a second at n = 6 and grows factorially beyond (its 50,000-choice cap would make
 //! larger sizes a measure of the cap, not of the planner).
+//!
+//! The planners solve independent discrete choices, sector relaxations and whole-step
+//! options in parallel (rayon's global pool: every core unless `RAYON_NUM_THREADS` says
+//! otherwise; `RAYON_NUM_THREADS=1 cargo bench` times one thread).
 //!
 //! Settings keep the whole run to a few minutes on two cores: 10 samples, 300 ms warm-up, 2 s
 //! measurement (criterion extends it for the slowest instances, exact at n = 6).
@@ -71,6 +76,23 @@ fn planners(c: &mut Criterion) {
     }
 }
 
+/// Designed-start patterns of a thousand robots (relaxed; target <= 1 s).
+fn thousand(c: &mut Criterion) {
+    let p = planner("relaxed").expect("known planner");
+    let problem = generate(InstanceKind::Designed, 1000, SEED).expect("valid size");
+    let report = solve(&problem, p.as_ref());
+    println!(
+        "  relaxed/designed/1000: {}, {:.1} ms",
+        report.status.as_str(),
+        report.solve_ms
+    );
+    let mut group = c.benchmark_group("relaxed/designed");
+    group.bench_with_input(BenchmarkId::from_parameter(1000), &problem, |b, problem| {
+        b.iter(|| solve(black_box(problem), p.as_ref()))
+    });
+    group.finish();
+}
+
 /// The maneuver library (target: each solved in <= 50 ms).
 fn maneuvers(c: &mut Criterion) {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/maneuvers");
@@ -103,6 +125,6 @@ criterion_group! {
         .sample_size(10)
         .warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(2));
-    targets = planners, maneuvers
+    targets = planners, thousand, maneuvers
 }
 criterion_main!(benches);

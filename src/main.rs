@@ -83,7 +83,7 @@ enum Command {
         /// Generated instance kinds, comma-separated: designed, given, reverse.
         #[arg(long, value_delimiter = ',')]
         kind: Vec<String>,
-        /// Robots of the generated instances, comma-separated (2..=100; reverse: always 2).
+        /// Robots of the generated instances, comma-separated (2..=1000; reverse: always 2).
         #[arg(long, value_delimiter = ',')]
         n: Vec<usize>,
         /// First seed of the generated instances.
@@ -102,7 +102,7 @@ enum Command {
         /// Kinds, comma-separated: designed, given, reverse.
         #[arg(long, value_delimiter = ',', required = true)]
         kind: Vec<String>,
-        /// Robots, comma-separated (2..=100; reverse: always 2).
+        /// Robots, comma-separated (2..=1000; reverse: always 2).
         #[arg(long, value_delimiter = ',', default_value = "6")]
         n: Vec<usize>,
         /// First seed.

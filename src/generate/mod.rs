@@ -25,8 +25,9 @@ use std::str::FromStr;
 
 /// Fewest robots an instance may have.
 pub const MIN_ROBOTS: usize = 2;
-/// Most robots an instance may have.
-pub const MAX_ROBOTS: usize = 100;
+/// Most robots an instance may have (the speed benches plan designed-start patterns of a
+/// thousand).
+pub const MAX_ROBOTS: usize = 1000;
 
 /// The kinds of generated instance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -35,8 +35,8 @@
 //! with a zero minimum distance are a planning stress test, not a physical swarm.
 //!
 //! Every instance is valid: starts and targets lie in the workspace (with at least 5 mm to
-//! spare), given starts are at least the minimum distance plus 2 mm apart, and so are the
-//! targets (explicit points, or the vertices of a pattern at its smallest radius).
+//! spare), given starts are at least the minimum distance plus 2 mm apart (plus 1 mm beyond
+//! a hundred robots), and so are the targets (explicit points, or the vertices of a pattern at its smallest radius).
 //!
 //! [`MIN_ROBOTS`]: super::MIN_ROBOTS
 //! [`MAX_ROBOTS`]: super::MAX_ROBOTS
@@ -123,12 +123,22 @@ fn scatter(
     points
 }
 
+/// Least distance between generated starts and between targets: the minimum distance plus 2
+/// mm, or plus 1 mm beyond [`DENSE_FROM`] robots (a thousand points 2 mm apart would fill
+/// the boxes past what dart throwing reaches).
+fn floor_for(n: usize, min_distance: f64) -> f64 {
+    min_distance + if n < DENSE_FROM { 2.0 } else { 1.0 }
+}
+
+/// Swarms from this size on are spaced by [`floor_for`]'s smaller margin.
+const DENSE_FROM: usize = 101;
+
 /// Spacing for dart throwing `n` points in `area`: comfortably below the saturation of random
-/// packing, and at least `min_distance + 2`.
+/// packing, and at least [`floor_for`].
 fn spacing_for(n: usize, area: f64, min_distance: f64) -> f64 {
     (0.6 * (area / n as f64).sqrt())
         .min(12.0)
-        .max(min_distance + 2.0)
+        .max(floor_for(n, min_distance))
 }
 
 fn centroid(points: &[Point]) -> Point {
@@ -241,7 +251,7 @@ pub(super) fn designed(rng: &mut ChaCha8Rng, n: usize, name: String, seed: u64) 
             let y0 = uniform(rng, 0.0, ay - side_y);
             let (lo, hi) = (Point::new(x0, y0), Point::new(x0 + side_x, y0 + side_y));
             let spacing = spacing_for(n, side_x * side_y, min_distance);
-            let points = scatter(rng, n, lo, hi, spacing, min_distance + 2.0);
+            let points = scatter(rng, n, lo, hi, spacing, floor_for(n, min_distance));
             let (mut plo, mut phi) = (Point::repeat(f64::INFINITY), Point::repeat(-f64::INFINITY));
             for q in &points {
                 plo = plo.inf(q);
@@ -276,7 +286,7 @@ pub(super) fn designed(rng: &mut ChaCha8Rng, n: usize, name: String, seed: u64) 
 
 pub(super) fn given(rng: &mut ChaCha8Rng, n: usize, name: String, seed: u64) -> Problem {
     let min_distance = min_distance_for(rng, n);
-    let floor = min_distance + 2.0;
+    let floor = floor_for(n, min_distance);
     // Starts over the lower half, targets over the upper half, 5 mm off the middle line.
     let (slo, shi) = (Point::new(-50.0, -50.0), Point::new(50.0, -5.0));
     let area = 100.0 * 45.0;
@@ -592,8 +602,9 @@ mod tests {
     #[test]
     fn many_seeds_stay_valid() {
         for kind in InstanceKind::PATTERNS {
-            for n in MIN_ROBOTS..=MAX_ROBOTS {
-                for seed in 0..3u64 {
+            let sizes = (MIN_ROBOTS..=100).chain([101, 250, MAX_ROBOTS]);
+            for n in sizes {
+                for seed in 0..if n <= 100 { 3u64 } else { 1 } {
                     let p = generate(kind, n, seed).unwrap();
                     check_spacing(&p);
                     round_trip(&p);
@@ -609,8 +620,8 @@ mod tests {
             Err(GenerateError::RobotCount(1))
         );
         assert_eq!(
-            generate(InstanceKind::Given, 101, 0),
-            Err(GenerateError::RobotCount(101))
+            generate(InstanceKind::Given, MAX_ROBOTS + 1, 0),
+            Err(GenerateError::RobotCount(MAX_ROBOTS + 1))
         );
         let d = generate(InstanceKind::Designed, 6, 3).unwrap();
         assert!(matches!(d.targets, Targets::Pattern(_)));
