@@ -178,11 +178,12 @@ fn solve_with_room(
         });
     }
     // Variants made for whole steps, ranked and shortened on their own, so they never take an
-    // original's place.
+    // original's place: for swarms up to the planner's limit, and for larger ones when no
+    // original verifies.
     let originals = options.len();
     let variants_up_to = planner.whole_step_variants();
-    if variants_up_to.is_some_and(|k| inst.n() <= k) && cand.choice.leg_boxes.is_none() {
-        let whole: Vec<Candidate> = options
+    let variants = |options: &[Candidate]| -> Vec<Candidate> {
+        options
             .par_iter()
             .flat_map_iter(|o| {
                 continuous::whole_step_variants(&inst, &o.choice, &o.continuous)
@@ -192,7 +193,12 @@ fn solve_with_room(
                         ..o.clone()
                     })
             })
-            .collect();
+            .collect()
+    };
+    let may_vary = variants_up_to.is_some() && cand.choice.leg_boxes.is_none();
+    let small = variants_up_to.is_some_and(|k| inst.n() <= k);
+    if may_vary && small {
+        let whole = variants(&options);
         options.extend(whole);
     }
     // Each group in whole steps with either way of splitting legs (planners that take the
@@ -202,15 +208,26 @@ fn solve_with_room(
     } else {
         &[SplitOrder::Mirror]
     };
-    let groups = [0..originals, originals..options.len()];
     let mut reports: Vec<(usize, Report)> = Vec::with_capacity(options.len() * splits.len());
     let mut tried: Vec<(crate::motion::Schedule, Vec<crate::geometry::Point>)> = Vec::new();
     // Refits shared by every shortening of this problem's plans.
     let fits = compact::FitCache::new();
-    for (group, &split) in groups
-        .iter()
+    for (second, &split) in [false, true]
+        .into_iter()
         .flat_map(|g| splits.iter().map(move |s| (g, s)))
     {
+        if second && split == splits[0] && may_vary && !small {
+            if reports.iter().any(|(_, r)| r.status.verified()) {
+                break;
+            }
+            let whole = variants(&options);
+            options.extend(whole);
+        }
+        let group = if second {
+            originals..options.len()
+        } else {
+            0..originals
+        };
         let mut ranked: Vec<(usize, Report)> = group
             .clone()
             .into_par_iter()
@@ -234,11 +251,7 @@ fn solve_with_room(
         // The best few (of the planner's own options; of the variants, the best), shortened
         // where a shorter schedule with the same (A, B) verifies; each plan once, as both ways
         // of splitting often make the same one.
-        let few = if group.start == 0 {
-            planner.shortened()
-        } else {
-            1
-        };
+        let few = if !second { planner.shortened() } else { 1 };
         let mut todo = Vec::with_capacity(few);
         for (at, (_, report)) in ranked.iter().enumerate().take(few) {
             let key = report

@@ -128,12 +128,19 @@ fn run_once(
         .stack_size(32 << 20)
         .spawn(move || {
             let _ticket = ticket;
+            // One thread per run: the planners' own parallel work stays inside the run, so
+            // concurrent runs neither share nor steal it and each time is a one-thread time.
+            let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().ok();
             let clock = Instant::now();
             let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 let p = lookup(&name).expect("planner names are checked first");
                 // The planner stops itself at the limit; the harness waits a little longer.
                 let deadline = limit.map(|l| clock + l.mul_f64(PLANNING_SHARE));
-                crate::pipeline::solve_within(&problem, p.as_ref(), deadline)
+                let solve = || crate::pipeline::solve_within(&problem, p.as_ref(), deadline);
+                match &one {
+                    Some(pool) => pool.install(solve),
+                    None => solve(),
+                }
             }));
             let ms = clock.elapsed().as_secs_f64() * 1e3;
             let outcome = match result {

@@ -97,10 +97,11 @@ pub trait Planner: Sync {
         1
     }
 
-    /// Up to how many robots the pipeline also tries variants of the planner's continuous
-    /// solutions made for whole steps ([`continuous::whole_step_variants`]) and both ways of
-    /// splitting a leg: for planners whose solutions come from the continuous model (the
-    /// splits at every size, the variants up to the limit). Default `None`: neither.
+    /// Up to how many robots the pipeline always also tries variants of the planner's
+    /// continuous solutions made for whole steps ([`continuous::whole_step_variants`]; larger
+    /// swarms when none of the planner's own plans verifies), and whether it tries both ways
+    /// of splitting a leg: for planners whose solutions come from the continuous model.
+    /// Default `None`: neither.
     fn whole_step_variants(&self) -> Option<usize> {
         None
     }

@@ -47,10 +47,11 @@ pub struct Relaxed {
     pub reassign_rounds: usize,
     /// Runners-up handed on to be made in whole steps. Default 3.
     pub runners_up: usize,
-    /// Largest swarm whose plans are also tried as whole-step variants. Default 20: on 16
-    /// generated instances of 50 and 100 robots the variants never shortened a plan, and they
-    /// cost 8-16 conic solves (two thirds of the time at 100 robots); at 10 and 20 robots
-    /// they saved a step on each of 8 designed-start instances.
+    /// Largest swarm whose plans are always also tried as whole-step variants; larger swarms
+    /// get them only when none of the planner's own plans verifies. Default 20: on 16
+    /// generated instances of 50 and 100 robots the variants never shortened a verified plan,
+    /// and they cost 8-16 conic solves (two thirds of the time at 100 robots); at 10 and 20
+    /// robots they saved a step on each of 8 designed-start instances.
     pub variants_up_to: usize,
 }
 
