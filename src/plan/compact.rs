@@ -112,35 +112,32 @@ impl ShapeFit<'_> {
     /// Angle (rad) of each primitive's variable, and its derivative by z.
     fn angle(&self, p: &Prim, z: f64) -> (f64, f64) {
         match *p {
-            Prim::Pivot { sign, .. } => {
-                let (s, c) = z.sin_cos();
-                (sign * (self.mid + self.half * s), sign * self.half * c)
-            }
+            Prim::Pivot { sign, .. } => (
+                sign * (self.mid + self.half * z.sin()),
+                sign * self.half * z.cos(),
+            ),
             Prim::Turn => (z, 1.0),
             Prim::Tumble { .. } => (0.0, 0.0),
         }
     }
 
-    /// Unit headings before and after each primitive, turned by each variable's angle (one
-    /// sine and cosine per variable; a tumble reverses the heading), and (primitive index,
-    /// d angle / dz) of each variable.
+    /// Unit headings before and after each primitive (the heading summed along, a tumble
+    /// adding half a turn), and (primitive index, d angle / dz) of each variable.
     fn headings(&self, z: &[f64]) -> (Vec<Point>, Vec<(usize, f64)>) {
-        let psi0 = self.goal.heading_deg.to_radians();
+        let mut psi = self.goal.heading_deg.to_radians();
         let mut u = Vec::with_capacity(self.prims.len() + 1);
-        u.push(Point::new(psi0.cos(), psi0.sin()));
+        u.push(Point::new(psi.cos(), psi.sin()));
         let mut vars = Vec::with_capacity(z.len());
         for (q, p) in self.prims.iter().enumerate() {
-            let last = u[u.len() - 1];
-            let next = match p {
-                Prim::Tumble { .. } => -last,
+            psi += match p {
+                Prim::Tumble { .. } => std::f64::consts::PI,
                 _ => {
                     let (a, da) = self.angle(p, z[vars.len()]);
                     vars.push((q, da));
-                    let (s, c) = a.sin_cos();
-                    Point::new(c * last.x - s * last.y, s * last.x + c * last.y)
+                    a
                 }
             };
-            u.push(next);
+            u.push(Point::new(psi.cos(), psi.sin()));
         }
         (u, vars)
     }

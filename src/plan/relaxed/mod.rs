@@ -48,10 +48,10 @@ pub struct Relaxed {
     /// Runners-up handed on to be made in whole steps. Default 3.
     pub runners_up: usize,
     /// Largest swarm whose plans are always also tried as whole-step variants; larger swarms
-    /// get them only when none of the planner's own plans verifies. Default 20: on 16
-    /// generated instances of 50 and 100 robots the variants never shortened a verified plan,
-    /// and they cost 8-16 conic solves (two thirds of the time at 100 robots); at 10 and 20
-    /// robots they saved a step on each of 8 designed-start instances.
+    /// get them only when none of the planner's own plans verifies. Default 100: at 100
+    /// robots they cost two thirds of the planning time (8-16 conic solves) and, in the
+    /// committed comparison run, shortened one of the 50 plans (designed-n100-s5: 10 -> 8
+    /// steps) and made three given-start plans that verify where the planner's own did not.
     pub variants_up_to: usize,
 }
 
@@ -67,7 +67,7 @@ impl Default for Relaxed {
             dive_solves_per_robot: 4,
             reassign_rounds: 8,
             runners_up: 3,
-            variants_up_to: 20,
+            variants_up_to: 100,
         }
     }
 }
