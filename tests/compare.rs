@@ -511,7 +511,7 @@ fn bad_arguments_are_refused() {
     let empty = magswarm(&["compare", "--out", out]);
     assert_eq!(empty.status.code(), Some(2));
     let size = magswarm(&[
-        "compare", "--kind", "given", "--n", "101", "--count", "1", "--out", out,
+        "compare", "--kind", "given", "--n", "1001", "--count", "1", "--out", out,
     ]);
     assert_eq!(size.status.code(), Some(2));
     let cap = magswarm(&[
