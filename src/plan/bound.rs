@@ -319,7 +319,7 @@ impl RelaxedValues {
 
     /// Solve every unsolved choice whose floor is at most `limit`, and at least `at_least`
     /// of them (the lowest floors first); returns the indices solved.
-    pub fn solve_below<P: Piece>(
+    pub(crate) fn solve_below<P: Piece>(
         &mut self,
         inst: &Instance,
         choices: &[P],
@@ -347,7 +347,7 @@ impl RelaxedValues {
 }
 
 /// What [`RelaxedValues`] solves: a choice (one piece, no sector) or a piece.
-pub trait Piece: Sync {
+pub(crate) trait Piece: Sync {
     fn part(&self) -> Part<'_>;
 }
 
@@ -468,7 +468,7 @@ pub fn pivot_bound(inst: &Instance, choice: &Choice) -> f64 {
 
 /// One convex piece of a choice's allowed set: the choice, and its rotation sector if any.
 #[derive(Clone, Copy)]
-pub struct Part<'a> {
+pub(crate) struct Part<'a> {
     choice: &'a Choice,
     sector: Option<Sector>,
 }
