@@ -356,14 +356,10 @@ fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements, cache: &compa
     let starts = plan.starts.clone();
     let seps: Vec<f64> = plan.robots.iter().map(|r| r.primary_separation()).collect();
     let tumbles: Vec<f64> = plan.robots.iter().map(|r| r.tumble_length).collect();
-    let ws = problem.workspace;
     let half = plan
         .robots
         .iter()
-        .map(|r| {
-            let m = 0.5 * r.footprint.width.min(r.footprint.length);
-            crate::geometry::Point::new(ws.width / 2.0 - m, ws.height / 2.0 - m)
-        })
+        .map(|r| Instance::rest_limit(problem.workspace, r))
         .collect();
     let plain = compact::Goal {
         a: plan.a,

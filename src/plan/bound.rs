@@ -375,9 +375,10 @@ pub fn relaxed_values(
     choices: &[&Choice],
     error_sq: f64,
 ) -> Vec<Result<(f64, f64), BoundFailure>> {
-    let mut values = RelaxedValues::new(inst, choices, error_sq);
-    values.solve_below(inst, choices, f64::INFINITY, 0);
-    values.values.into_iter().flatten().collect()
+    choices
+        .par_iter()
+        .map(|c| solve(inst, c.part(), error_sq, Goal::Relaxed))
+        .collect()
 }
 
 /// A closed-form lower bound on [`relaxed_values`] (exact plans only): `w |A|` at the least
@@ -397,14 +398,13 @@ pub fn pivot_bound(inst: &Instance, choice: &Choice) -> f64 {
     }
     let u = heading_vector(rot.min);
     let (r_lo, r_hi) = (min_radius(inst), inst.radius.max);
-    let ws = inst.workspace;
     // Each start's box per axis.
     let boxes: Vec<[(f64, f64); 2]> = robots
         .iter()
         .enumerate()
         .map(|(i, robot)| {
-            let half = 0.5 * robot.footprint.width.min(robot.footprint.length);
-            let h = [ws.width / 2.0 - half, ws.height / 2.0 - half];
+            let h = Instance::rest_limit(inst.workspace, robot);
+            let h = [h.x, h.y];
             match (inst.slots[i].start, inst.start_region) {
                 (Some(p0), _) => [(p0.x, p0.x), (p0.y, p0.y)],
                 (None, Some(region)) => {
@@ -611,11 +611,8 @@ fn solve(
         let parts = (0..2 * n).map(|k| (var(e + k), 0.0)).collect();
         prog.norm_le((Vec::new(), error_sq.sqrt() * (1.0 + 1e-6) + 1e-6), parts);
     }
-    let ws = inst.workspace;
     for (i, robot) in choice.robots.iter().enumerate() {
-        // At rest a robot's centre is at least half its narrower side from every wall.
-        let half = 0.5 * robot.footprint.width.min(robot.footprint.length);
-        let hi = crate::geometry::Point::new(ws.width / 2.0 - half, ws.height / 2.0 - half);
+        let hi = Instance::rest_limit(inst.workspace, robot);
         let vk = inst.vertices[choice.vertex_of[i]];
         let (s, t) = (robot.primary_separation(), robot.tumble_length);
         let (px, py) = (p + 2 * i, p + 2 * i + 1);

@@ -420,9 +420,9 @@ const MAX_MOVED_STEPS: usize = 6;
 /// Shapes one primitive shorter than `prims`, each with the variables that remain (a warm
 /// start): without one of its turns, without the last tumble of one of its runs, or without
 /// the last pivot step of one of its walks; with a turn merged into the sweep of the pivot
-/// step beside it, or spread over the whole run of pivot steps beside it; then with a turn replaced by up to
-/// [`MAX_MOVED_STEPS`] pivot steps moved from the start or the end of a walk (as they were,
-/// or with ends or sweep signs swapped), so that they aim what follows.
+/// step beside it, or spread over the whole run of pivot steps beside it; then with a turn
+/// replaced by up to [`MAX_MOVED_STEPS`] pivot steps moved from the start or the end of a
+/// walk (as they were, or with ends or sweep signs swapped), so that they aim what follows.
 fn shorter(prims: &[Prim], z: &[f64], goal: &Goal, order: Order) -> Vec<(Vec<Prim>, Vec<f64>)> {
     let all = items(prims, z);
     let is_turn = |j: usize| matches!(prims[j], Prim::Turn);

@@ -196,29 +196,22 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
         Some(_) => Default::default(),
         None => (0..eligible.len()).collect(),
     };
-    let mut taken = vec![false; eligible.len()];
     let surcharge = 1.0 + continuous::OPTIONAL_SURCHARGE;
     loop {
         if let Some(values) = relaxed.as_mut() {
             let next = ready.front().and_then(|&j| values.get(j)).map(key);
             if let Some(f) = values.next_floor() {
                 if next.is_none_or(|v| f <= v) {
-                    values.solve_below(inst, &eligible, next.unwrap_or(f), batch);
-                    let mut solved: Vec<usize> = (0..eligible.len())
-                        .filter(|&j| values.get(j).is_some())
-                        .collect();
-                    solved.retain(|&j| !taken[j]);
-                    solved.sort_by(|&a, &b| {
+                    ready.extend(values.solve_below(inst, &eligible, next.unwrap_or(f), batch));
+                    ready.make_contiguous().sort_by(|&a, &b| {
                         let (ka, kb) = (key(values.get(a).unwrap()), key(values.get(b).unwrap()));
                         ka.total_cmp(&kb).then(a.cmp(&b))
                     });
-                    ready = solved.into();
                     continue;
                 }
             }
         }
         let Some(j) = ready.pop_front() else { break };
-        taken[j] = true;
         let c = eligible[j];
         let Some((e, state)) = &errors[eligible_idx[j]] else {
             continue;

@@ -190,6 +190,13 @@ impl Instance {
         1.0 / (self.limits.sweep_max_deg / 2.0).to_radians().sin()
     }
 
+    /// Largest |x| and |y| of a robot's centre at rest in `workspace`: at least half its
+    /// narrower side from every wall.
+    pub fn rest_limit(workspace: Workspace, robot: &Robot) -> Point {
+        let half = 0.5 * robot.footprint.width.min(robot.footprint.length);
+        Point::new(workspace.width / 2.0 - half, workspace.height / 2.0 - half)
+    }
+
     /// Half the footprint's diagonal: how far a robot reaches from its centre at any heading.
     pub fn reach(robot: &Robot) -> f64 {
         0.5 * robot.footprint.length.hypot(robot.footprint.width)
