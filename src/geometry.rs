@@ -123,6 +123,29 @@ impl Polygon {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// Distance between two simple polygons (zero when they overlap).
+    pub fn distance(&self, other: &Polygon) -> f64 {
+        if self.overlaps(other) {
+            return 0.0;
+        }
+        let one_way = |p: &Polygon, q: &Polygon| {
+            p.vertices
+                .iter()
+                .flat_map(|&v| q.edges().map(move |(x, y)| point_segment_distance(v, x, y)))
+                .fold(f64::INFINITY, f64::min)
+        };
+        one_way(self, other).min(one_way(other, self))
+    }
+
+    /// Distance from `p` to the polygon (zero inside or on it).
+    pub fn point_distance(&self, p: Point) -> f64 {
+        if self.contains(p) {
+            0.0
+        } else {
+            self.boundary_distance(p)
+        }
+    }
+
     /// Whether two simple polygons overlap (share any point).
     pub fn overlaps(&self, other: &Polygon) -> bool {
         self.edges()

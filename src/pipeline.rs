@@ -195,7 +195,7 @@ fn solve_with_room(
             })
             .collect()
     };
-    let may_vary = variants_up_to.is_some() && cand.choice.leg_boxes.is_none();
+    let may_vary = variants_up_to.is_some() && cand.choice.leg_regions.is_none();
     let small = variants_up_to.is_some_and(|k| inst.n() <= k);
     if may_vary && small {
         let whole = variants(&options);

@@ -209,7 +209,13 @@ pub struct Limits {
     pub lift_elevation_deg: f64,
     /// Smallest centre distance between any two robots at any instant (mm).
     pub min_distance_mm: f64,
+    /// Smallest gap between a robot's footprint and an obstacle at any instant (mm).
+    pub obstacle_clearance_mm: f64,
 }
+
+/// Default of [`Limits::obstacle_clearance_mm`]: a quarter millimetre on each side, so a
+/// channel must be the body's width plus 0.5 mm wide.
+pub const DEFAULT_OBSTACLE_CLEARANCE_MM: f64 = 0.25;
 
 impl Default for Limits {
     fn default() -> Self {
@@ -221,6 +227,7 @@ impl Default for Limits {
             field_mt: PAPER_FIELD_MT,
             lift_elevation_deg: 30.0,
             min_distance_mm: 0.0,
+            obstacle_clearance_mm: DEFAULT_OBSTACLE_CLEARANCE_MM,
         }
     }
 }

@@ -2,7 +2,7 @@
 //! targets and keeps every limit at every sample.
 
 use crate::geometry::Point;
-use crate::geometry::{point_segment_distance, rectangle, Polygon};
+use crate::geometry::{point_segment_distance, rectangle};
 use crate::motion::{Primitive, Schedule};
 use crate::problem::{Limits, Obstacle, Workspace};
 use crate::robot::Robot;
@@ -85,11 +85,13 @@ pub enum Violation {
     },
     /// A footprint outside the workspace.
     Workspace { robot: String, t_s: f64 },
-    /// A footprint touching an obstacle.
+    /// A footprint touching an obstacle, or closer to it than the clearance.
     Obstacle {
         robot: String,
         obstacle: String,
         t_s: f64,
+        gap_mm: f64,
+        clearance_mm: f64,
     },
     /// The pattern formed (the robots' centroid after the last pivot step) outside the range
     /// a final place gives it.
@@ -151,10 +153,18 @@ impl std::fmt::Display for Violation {
                 robot,
                 obstacle,
                 t_s,
-            } => write!(
-                f,
-                "robot '{robot}' touches obstacle '{obstacle}' at t = {t_s:.3} s"
-            ),
+                gap_mm,
+                clearance_mm,
+            } => {
+                if *gap_mm <= 0.0 {
+                    write!(
+                        f,
+                        "robot '{robot}' touches obstacle '{obstacle}' at t = {t_s:.3} s"
+                    )
+                } else {
+                    write!(f, "robot '{robot}' comes {gap_mm:.4} mm from obstacle '{obstacle}' at t = {t_s:.3} s (clearance {clearance_mm} mm)")
+                }
+            }
             Violation::Formation { centre } => write!(
                 f,
                 "the pattern is formed at ({:.4}, {:.4}), outside its centre range",
@@ -218,19 +228,6 @@ pub fn formation_centroid(
     }
     let n = state.positions.len().max(1) as f64;
     Ok(state.positions.iter().sum::<Point>() / n)
-}
-
-fn polygon_distance(a: &Polygon, b: &Polygon) -> f64 {
-    if a.overlaps(b) {
-        return 0.0;
-    }
-    let one_way = |p: &Polygon, q: &Polygon| {
-        p.vertices
-            .iter()
-            .flat_map(|&v| q.edges().map(move |(x, y)| point_segment_distance(v, x, y)))
-            .fold(f64::INFINITY, f64::min)
-    };
-    one_way(a, b).min(one_way(b, a))
 }
 
 /// Most robot positions the trajectory a verification returns holds; longer plans keep fewer
@@ -366,6 +363,7 @@ pub fn verify(
     let mut min_wall = f64::INFINITY;
     let mut min_obstacle = f64::INFINITY;
     let r = lim.min_distance_mm;
+    let clearance = lim.obstacle_clearance_mm;
     let ws = req.workspace;
     let obstacle_boxes: Vec<(Point, Point)> =
         req.obstacles.iter().map(|o| o.polygon.bounds()).collect();
@@ -421,18 +419,20 @@ pub fn verify(
                 // The boxes' distance bounds the polygons' from below: skip what cannot
                 // touch or come closer than the closest so far.
                 let lower = box_distance(body_box, o_box);
-                if lower > 0.0 && lower >= min_obstacle {
+                if lower > 0.0 && lower >= min_obstacle && lower >= clearance {
                     continue;
                 }
-                let d = polygon_distance(&body, &o.polygon);
+                let d = body.distance(&o.polygon);
                 min_obstacle = min_obstacle.min(d);
-                if d <= 0.0 {
+                if d <= 0.0 || d < clearance - 1e-9 {
                     note(
                         &mut violations,
                         Violation::Obstacle {
                             robot: robots[i].name.clone(),
                             obstacle: o.name.clone(),
                             t_s: sample.t_s,
+                            gap_mm: d,
+                            clearance_mm: clearance,
                         },
                     );
                 }

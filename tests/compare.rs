@@ -78,6 +78,8 @@ fn a_failed_verification_counts_as_unsolved() {
             robot: "made up".into(),
             obstacle: "for the test".into(),
             t_s: 0.0,
+            gap_mm: 0.0,
+            clearance_mm: 0.25,
         });
     let row = RunRow::of_report(&inst, "relaxed", 1, &report, 1.0);
     assert!(!row.solved, "violations make a run unsolved");

@@ -17,8 +17,13 @@ fn load(file: &str) -> magswarm::Problem {
 }
 
 fn check(file: &str) {
-    let problem = load(file);
-    let r = pipeline::solve(&problem, plan::planner("maneuver").unwrap().as_ref());
+    check_problem(file, &load(file));
+}
+
+/// Solve `problem` with `maneuver` and check the simulated plan: footprints inside the walls
+/// and clear of the obstacles, robots apart, targets met.
+fn check_problem(file: &str, problem: &magswarm::Problem) {
+    let r = pipeline::solve(problem, plan::planner("maneuver").unwrap().as_ref());
     assert_eq!(r.status, Status::Solved, "{file}: {:?}", r.reason);
     let plan = r.plan.as_ref().unwrap();
     let start = SwarmState {
@@ -41,9 +46,10 @@ fn check(file: &str) {
                 );
             }
             for o in &problem.obstacles {
+                let gap = body.distance(&o.polygon);
                 assert!(
-                    !body.overlaps(&o.polygon),
-                    "{file}: robot {} touches {} at t = {}",
+                    gap >= problem.limits.obstacle_clearance_mm - 1e-9,
+                    "{file}: robot {} comes {gap} mm from {} at t = {}",
                     plan.robots[i].name,
                     o.name,
                     s.t_s
@@ -83,8 +89,45 @@ fn contraction() {
 
 #[test]
 fn reverse_through_channels_of_several_widths() {
-    for w in [12, 16, 20] {
+    for w in [5, 6, 8, 12, 16, 20] {
         check(&format!("reverse_w{w}.toml"));
+    }
+}
+
+/// The reverse maneuver with the channel between the obstacles `width` mm wide.
+fn reverse_through(width: f64) -> magswarm::Problem {
+    let mut problem = load("reverse_w8.toml");
+    for o in &mut problem.obstacles {
+        for v in &mut o.polygon.vertices {
+            if v.x.abs() < 10.0 {
+                v.x = v.x.signum() * width / 2.0;
+            }
+        }
+    }
+    problem
+}
+
+#[test]
+fn the_channel_threshold_is_the_body_width_plus_the_clearance() {
+    // 10 x 3 mm bodies, 0.25 mm clearance a side: passages from 3.5 mm on, not from the
+    // 10.4 mm of the body's diagonal.
+    let problem = load("reverse_w8.toml");
+    assert!((problem.limits.obstacle_clearance_mm - 0.25).abs() < 1e-12);
+    for width in [3.0, 3.4] {
+        let r = pipeline::solve(
+            &reverse_through(width),
+            plan::planner("maneuver").unwrap().as_ref(),
+        );
+        assert_eq!(r.status, Status::Infeasible, "{width} mm: {:?}", r.reason);
+        let why = r.reason.unwrap();
+        assert!(
+            why.contains("needs passages 3.50 mm wide")
+                && why.contains(&format!("{width:.2} mm apart")),
+            "{width} mm: {why}"
+        );
+    }
+    for width in [3.6, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0] {
+        check_problem(&format!("{width} mm channel"), &reverse_through(width));
     }
 }
 
@@ -95,7 +138,7 @@ fn too_narrow_a_channel_is_infeasible_with_its_reason() {
     assert_eq!(r.status, Status::Infeasible);
     let why = r.reason.unwrap();
     assert!(
-        why.contains("8.0 mm wide") && why.contains("footprints need"),
+        why.contains("'left' and 'right' 3.25 mm apart") && why.contains("3.50 mm wide"),
         "{why}"
     );
 }

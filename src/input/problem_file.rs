@@ -675,6 +675,12 @@ fn limits(check: &mut Checker, raw: &RawLimits) -> Option<Limits> {
         d.min_distance_mm,
         &ranges::MIN_DISTANCE_MM,
     );
+    let obstacle_clearance = get(
+        "obstacle_clearance_mm",
+        raw.obstacle_clearance_mm,
+        d.obstacle_clearance_mm,
+        &ranges::OBSTACLE_CLEARANCE_MM,
+    );
     if let (Some(lo), Some(hi)) = (sweep_min_deg, sweep_max_deg) {
         if lo > hi {
             check.fail(
@@ -691,6 +697,7 @@ fn limits(check: &mut Checker, raw: &RawLimits) -> Option<Limits> {
         field_mt: field_mt?,
         lift_elevation_deg: lift?,
         min_distance_mm: min_distance?,
+        obstacle_clearance_mm: obstacle_clearance?,
     })
 }
 

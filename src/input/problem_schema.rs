@@ -172,6 +172,8 @@ pub(super) struct RawLimits {
     pub(super) lift_elevation_deg: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) min_distance_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) obstacle_clearance_mm: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize, Serialize)]

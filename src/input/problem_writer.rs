@@ -205,6 +205,7 @@ fn limits(problem: &Problem) -> RawLimits {
         field_mt: Some(l.field_mt),
         lift_elevation_deg: Some(l.lift_elevation_deg),
         min_distance_mm: Some(l.min_distance_mm),
+        obstacle_clearance_mm: Some(l.obstacle_clearance_mm),
     }
 }
 

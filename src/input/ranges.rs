@@ -105,6 +105,13 @@ pub const MIN_DISTANCE_MM: Plausible = Plausible {
     unit: "mm",
     what: "a minimum distance",
 };
+/// Gap kept from obstacles: none to 100 mm.
+pub const OBSTACLE_CLEARANCE_MM: Plausible = Plausible {
+    min: 0.0,
+    max: 100.0,
+    unit: "mm",
+    what: "an obstacle clearance",
+};
 /// Coil current limit: a milliampere to a kiloampere.
 pub const CURRENT_A: Plausible = Plausible {
     min: 1e-3,

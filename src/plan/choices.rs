@@ -44,7 +44,7 @@ pub fn choice(inst: &Instance, kinds: &[usize], vertex_of: Vec<usize>) -> Choice
             .map(|r| r.expect("every slot filled"))
             .collect(),
         vertex_of,
-        leg_boxes: None,
+        leg_regions: None,
     }
 }
 

@@ -11,7 +11,7 @@
 //! rotation) are linearised at the previous solution and re-solved, a few rounds.
 
 use super::instance::Instance;
-use super::regions::Box2;
+use super::regions::{Axis, LegRegion};
 use crate::geometry::Point;
 use crate::problem::StartRegion;
 use crate::robot::Robot;
@@ -25,7 +25,7 @@ pub struct Choice {
     pub vertex_of: Vec<usize>,
     /// A free region per leg holding both of its end stations (obstacle problems); `None`
     /// when the workspace is clear.
-    pub leg_boxes: Option<Vec<Box2>>,
+    pub leg_regions: Option<Vec<LegRegion>>,
 }
 
 /// One leg of the motion: a pivot walk adding `d` to A, or tumbles adding `d` to B.
@@ -262,6 +262,19 @@ impl Model<'_> {
                 }
             }
         }
+        // A passage takes tumbling along its axis only.
+        for (k, region) in self.choice.leg_regions.iter().flatten().enumerate() {
+            let (d, _) = v.legs[k];
+            match (region.passage, LEG_KINDS[k]) {
+                (None, _) => {}
+                (Some(_), true) => {
+                    prog.eq(lin(&[(d, 1.0)]), 0.0);
+                    prog.eq(lin(&[(d + 1, 1.0)]), 0.0);
+                }
+                (Some(Axis::X), false) => prog.eq(lin(&[(d + 1, 1.0)]), 0.0),
+                (Some(Axis::Y), false) => prog.eq(lin(&[(d, 1.0)]), 0.0),
+            }
+        }
         for (k, &(d, t)) in v.legs.iter().enumerate() {
             prog.norm_le(
                 (lin(&[(t, 1.0)]), 0.0),
@@ -317,9 +330,9 @@ impl Model<'_> {
                     }
                 }
                 // Each leg's end stations inside its free region.
-                if let Some(boxes) = &self.choice.leg_boxes {
-                    for (k, b) in boxes.iter().enumerate() {
-                        let (l, h) = match b.shrunk(mar) {
+                if let Some(regions) = &self.choice.leg_regions {
+                    for (k, r) in regions.iter().enumerate() {
+                        let (l, h) = match r.centre_box(robot.footprint, mar) {
                             Some(s) if axis == 0 => (s.min.x, s.max.x),
                             Some(s) => (s.min.y, s.max.y),
                             // Too narrow for this robot: an empty interval, so infeasible.

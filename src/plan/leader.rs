@@ -145,7 +145,7 @@ impl Planner for Leader {
             choice: Choice {
                 robots,
                 vertex_of,
-                leg_boxes: None,
+                leg_regions: None,
             },
             continuous,
             step_bound: None,

@@ -11,9 +11,11 @@
 use super::choices::{self, assignment_is_free, open_slots};
 use super::continuous::{self, Choice, Continuous, ContinuousFailure, LEG_KINDS};
 use super::instance::Instance;
-use super::regions::{self, Box2};
+use super::regions::{self, Box2, LegRegion};
 use super::relaxed::Relaxed;
 use super::{Candidate, PlanError, Planner};
+use crate::geometry::Point;
+use crate::robot::Footprint;
 
 /// Settings of the maneuver planner.
 pub struct Maneuver {
@@ -70,9 +72,65 @@ fn leg_maps(m: usize) -> Vec<Vec<usize>> {
     out
 }
 
-/// Number of distinct boxes in a leg assignment (the chain's length).
-fn distinct(boxes: &[Box2]) -> usize {
-    1 + boxes.windows(2).filter(|w| w[0] != w[1]).count()
+/// Number of distinct regions in a leg assignment (the chain's length).
+fn distinct(regions: &[LegRegion]) -> usize {
+    1 + regions.windows(2).filter(|w| w[0] != w[1]).count()
+}
+
+/// Why no plan exists, when the obstacles prove it: a robot with a given start whose every
+/// possible target lies in another part of the free space than its start, for the narrowest
+/// body it may have ([`regions::connected`]).
+fn cut_off(inst: &Instance, base: &Choice) -> Option<String> {
+    let fixed = inst.pose_fixed() && inst.centre.x.is_fixed() && inst.centre.y.is_fixed();
+    if !fixed {
+        return None;
+    }
+    let (c, m) = (
+        Point::new(inst.centre.x.min, inst.centre.y.min),
+        Instance::pose(inst.radius.min, inst.rotation_deg.min),
+    );
+    let narrowest_kind = inst
+        .kinds
+        .iter()
+        .map(|k| k.prototype.footprint.width)
+        .fold(f64::INFINITY, f64::min);
+    let clearance = inst.limits.obstacle_clearance_mm;
+    for (i, slot) in inst.slots.iter().enumerate() {
+        let Some(start) = slot.start else { continue };
+        let width = match &slot.robot {
+            Some(r) => r.footprint.width,
+            None => narrowest_kind,
+        };
+        let radius = width / 2.0 + clearance;
+        let vertices: Vec<usize> = if inst.assignment_free {
+            (0..inst.n()).collect()
+        } else {
+            vec![base.vertex_of[i]]
+        };
+        let reachable = vertices.iter().any(|&k| {
+            regions::connected(
+                &inst.workspace,
+                &inst.obstacles,
+                radius,
+                start,
+                inst.target(k, c, m),
+            )
+        });
+        if !reachable {
+            let gaps = regions::gaps_below(&inst.obstacles, 2.0 * radius);
+            return Some(format!(
+                "robot '{}' cannot reach its target: a body {width} mm wide, {clearance} mm clear of the obstacles, needs passages {:.2} mm wide, and every way from its start is closed{}",
+                slot.name,
+                2.0 * radius,
+                if gaps.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", gaps.join(", "))
+                }
+            ));
+        }
+    }
+    None
 }
 
 use continuous::better;
@@ -103,47 +161,56 @@ impl Planner for Maneuver {
             });
         }
         let margins: Vec<f64> = base.robots.iter().map(|r| inst.margin(r)).collect();
-        let widest = margins.iter().cloned().fold(0.0, f64::max);
-        let all = regions::free_boxes(&inst.workspace, &inst.obstacles);
-        let (usable, narrow): (Vec<Box2>, Vec<Box2>) =
-            all.into_iter().partition(|b| b.shrunk(widest).is_some());
-        let narrow_note = || {
-            narrow
+        let footprints: Vec<Footprint> = base.robots.iter().map(|r| r.footprint).collect();
+        let clearance = inst.limits.obstacle_clearance_mm;
+        let mut usable: Vec<LegRegion> = Vec::new();
+        let mut narrow: Vec<Box2> = Vec::new();
+        for b in regions::free_boxes(&inst.workspace, &inst.obstacles, clearance) {
+            match LegRegion::classify(b, &footprints, &margins) {
+                Some(r) => usable.push(r),
+                None => narrow.push(b),
+            }
+        }
+        let centre_boxes = |r: &LegRegion| -> Vec<Option<Box2>> {
+            footprints
                 .iter()
-                .map(|b| b.width())
-                .fold(None, |m: Option<f64>, w| Some(m.map_or(w, |m| m.min(w))))
-                .map(|w| format!("; the narrowest free passage is {w:.1} mm wide, the robots' footprints need {:.1} mm", 2.0 * widest))
-                .unwrap_or_default()
+                .zip(&margins)
+                .map(|(&f, &m)| r.centre_box(f, m))
+                .collect()
         };
-        // Boxes overlap when a station can lie in both for the widest robot.
+        let boxes: Vec<Vec<Option<Box2>>> = usable.iter().map(centre_boxes).collect();
+        // Regions meet when every robot's station can lie in both; two passages only through
+        // an open region, where the robots can turn.
         let adj: Vec<Vec<usize>> = (0..usable.len())
             .map(|i| {
                 (0..usable.len())
                     .filter(|&j| j != i)
+                    .filter(|&j| usable[i].passage.is_none() || usable[j].passage.is_none())
                     .filter(|&j| {
-                        let (a, b) = (usable[i].shrunk(widest), usable[j].shrunk(widest));
-                        matches!((a, b), (Some(a), Some(b)) if a.intersection(&b).is_some())
+                        boxes[i].iter().zip(&boxes[j]).all(|(a, b)| {
+                            matches!((a, b), (Some(a), Some(b)) if a.intersection(b).is_some())
+                        })
                     })
                     .collect()
             })
             .collect();
-        // Chains start in a box holding every given start (any box when starts are designed).
-        let holds_starts = |b: &Box2| {
-            inst.slots.iter().zip(&margins).all(|(s, &m)| {
-                s.start
-                    .is_none_or(|p| b.shrunk(m).is_some_and(|bs| bs.contains(p, 1e-9)))
-            })
+        // Chains start in an open region holding every given start (any open region when
+        // starts are designed).
+        let holds_starts = |k: usize| {
+            usable[k].passage.is_none()
+                && inst.slots.iter().zip(&boxes[k]).all(|(s, b)| {
+                    s.start
+                        .is_none_or(|p| b.is_some_and(|b| b.contains(p, 1e-9)))
+                })
         };
         let mut all_chains = Vec::new();
-        for (i, b) in usable.iter().enumerate() {
-            if holds_starts(b) {
-                chains(&adj, i, LEG_KINDS.len(), &mut all_chains);
-            }
+        for k in (0..usable.len()).filter(|&k| holds_starts(k)) {
+            chains(&adj, k, LEG_KINDS.len(), &mut all_chains);
         }
         if all_chains.is_empty() {
-            return Err(PlanError::Infeasible(format!(
-                "no obstacle-free region holds the starts with room for the footprints{}",
-                narrow_note()
+            return Err(PlanError::Failed(format!(
+                "no obstacle-free region holds the starts with room for the footprints to turn ({} mm from every obstacle)",
+                clearance
             )));
         }
         // Shorter chains first: fewer regions, fewer legs that must bend.
@@ -155,9 +222,9 @@ impl Planner for Maneuver {
             // Once a chain works, longer chains only add bends.
             if best.as_ref().is_some_and(|(c, s)| {
                 s.error_sq == 0.0
-                    && c.leg_boxes
+                    && c.leg_regions
                         .as_ref()
-                        .is_some_and(|b| distinct(b) < chain.len())
+                        .is_some_and(|r| distinct(r) < chain.len())
             }) {
                 break;
             }
@@ -167,7 +234,7 @@ impl Planner for Maneuver {
                 }
                 tried += 1;
                 let choice = Choice {
-                    leg_boxes: Some(map.iter().map(|&k| usable[chain[k]]).collect()),
+                    leg_regions: Some(map.iter().map(|&k| usable[chain[k]]).collect()),
                     ..base.clone()
                 };
                 match continuous::solve(inst, &choice) {
@@ -182,25 +249,41 @@ impl Planner for Maneuver {
                 }
             }
         }
+        let narrowest = narrow
+            .iter()
+            .map(|b| b.width() + 2.0 * clearance)
+            .fold(None, |m: Option<f64>, w| Some(m.map_or(w, |m| m.min(w))));
+        let what_was_tried = |outcome: &str| {
+            let mut why = format!("{outcome} ({tried} chains of free regions tried");
+            if let Some(w) = narrowest {
+                why += &format!(
+                    "; the narrowest free passage, {w:.1} mm wide, is too narrow for the footprints"
+                );
+            }
+            if let Some(r) = &reason {
+                why += &format!("; {r}");
+            }
+            why + ")"
+        };
         let Some((choice, sol)) = best else {
-            let detail = match (narrow_note(), reason) {
-                (n, _) if !n.is_empty() => n,
-                (_, Some(r)) => format!(" ({r})"),
-                _ => String::new(),
-            };
-            return Err(PlanError::Infeasible(format!(
-                "no chain of obstacle-free regions joins the starts to the targets with room for the footprints{detail}"
+            if let Some(why) = cut_off(inst, &base) {
+                return Err(PlanError::Infeasible(why));
+            }
+            return Err(PlanError::Failed(what_was_tried(
+                "no chain of obstacle-free regions joins the starts to the targets",
             )));
         };
-        if sol.error_sq > 0.0 {
+        if sol.error_sq > continuous::EXACT_ERROR_SQ {
             // Out of exact reach only because of the obstacles: no plan, and say why.
             let free = continuous::solve(inst, &base).ok();
-            if free.is_some_and(|f| f.error_sq == 0.0) {
+            if free.is_some_and(|f| f.error_sq <= continuous::EXACT_ERROR_SQ) {
+                if let Some(why) = cut_off(inst, &base) {
+                    return Err(PlanError::Infeasible(why));
+                }
                 let rms = (sol.error_sq / n as f64).sqrt();
-                return Err(PlanError::Infeasible(format!(
-                    "the obstacles block every exact plan (the best stays {rms:.1} mm RMS from the targets){}",
-                    narrow_note()
-                )));
+                return Err(PlanError::Failed(what_was_tried(&format!(
+                    "every chain of free regions tried stays {rms:.1} mm RMS from targets reachable without the obstacles"
+                ))));
             }
         }
         let notes = vec![format!("{tried} region chains tried")];

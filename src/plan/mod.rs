@@ -190,7 +190,7 @@ pub fn build_plan(
     let seps: Vec<f64> = robots.iter().map(|r| r.primary_separation()).collect();
     let tumbles: Vec<f64> = robots.iter().map(|r| r.tumble_length).collect();
     let margins: Vec<f64> = robots.iter().map(|r| inst.margin(r)).collect();
-    let mut builder = synthesis::Builder::new(inst, &seps, &tumbles, &cont.starts, margins);
+    let mut builder = synthesis::Builder::new(inst, &seps, &tumbles, &cont.starts, margins.clone());
     builder.split = split;
     // Legs far shorter than a step are solver noise or not worth their turns (a split tumble of
     // almost nothing is a round trip of two whole tumbles): fold each into the longest leg of
@@ -240,7 +240,13 @@ pub fn build_plan(
         if leg.d.norm() == 0.0 {
             continue;
         }
-        builder.region = cand.choice.leg_boxes.as_ref().map(|b| b[k]);
+        builder.region = cand.choice.leg_regions.as_ref().map(|r| {
+            robots
+                .iter()
+                .zip(&margins)
+                .map(|(robot, &m)| r[k].centre_box(robot.footprint, m))
+                .collect()
+        });
         if leg.walk {
             a_target += leg.d;
             // Waypoints from here, relative to the robots' current places.

@@ -43,8 +43,9 @@ pub struct Builder<'a> {
     pub a: Point,
     pub b: Point,
     dt: f64,
-    /// The free region the current leg must stay in, if any.
-    pub region: Option<super::regions::Box2>,
+    /// Where each robot's centre must stay during the current leg (its free region, shrunk
+    /// for the robot's footprint), if anywhere; `None` for a robot the region cannot hold.
+    pub region: Option<Vec<Option<super::regions::Box2>>>,
     /// How a leg split over two directions picks its first run.
     pub split: SplitOrder,
 }
@@ -244,11 +245,11 @@ impl<'a> Builder<'a> {
     fn inside(&self, a: Point, b: Point) -> bool {
         self.starts.iter().enumerate().all(|(i, p)| {
             let q = p + self.seps[i] * a + self.tumbles[i] * b;
-            let in_region = self.region.is_none_or(|r| {
-                r.shrunk(self.margins[i] - 1e-6)
-                    .is_some_and(|s| s.contains(q, 0.0))
-            });
-            self.inst.workspace.contains(q, self.margins[i] - 1e-6) && in_region
+            // A region lies inside the workspace.
+            match &self.region {
+                Some(r) => r[i].is_some_and(|b| b.contains(q, 1e-6)),
+                None => self.inst.workspace.contains(q, self.margins[i] - 1e-6),
+            }
         })
     }
 
