@@ -142,3 +142,23 @@ fn too_narrow_a_channel_is_infeasible_with_its_reason() {
         "{why}"
     );
 }
+
+#[test]
+fn polygons_not_their_bounding_boxes() {
+    for file in ["l_shaped_corner.toml", "triangle_ramp.toml"] {
+        let problem = load(file);
+        // Every start lies in an obstacle's bounding box: a bounding-box planner is blocked.
+        for slot in &problem.slots {
+            let p = slot.start.unwrap();
+            assert!(
+                problem.obstacles.iter().any(|o| {
+                    let (lo, hi) = o.polygon.bounds();
+                    p.x > lo.x && p.x < hi.x && p.y > lo.y && p.y < hi.y
+                }),
+                "{file}: {} starts outside every bounding box",
+                slot.name
+            );
+        }
+        check(file);
+    }
+}

@@ -1,12 +1,12 @@
 //! Convex free regions of the workspace: maximal axis-aligned boxes that keep the obstacle
 //! clearance from every obstacle.
 //!
-//! The workspace is cut into a grid by the obstacles' bounding-box edges (grown by the
-//! clearance); a cell is free when no grown bounding box covers it, and the maximal rectangles
-//! of free cells are the regions. Obstacles enter by their bounding boxes, which is exact for
-//! the rectangles of the maneuver library and conservative for other shapes. A leg of motion
-//! whose two end stations lie in one region keeps every robot inside it, since each robot moves
-//! along a straight segment.
+//! The workspace is cut into a grid at the obstacles' vertices and at points along their slanted
+//! edges (each shifted by the clearance either way); a cell is free when it keeps the clearance
+//! from every obstacle polygon, and the maximal rectangles of free cells are the regions: exact
+//! for rectilinear obstacles (an L-shaped wall), a staircase along slanted edges. A leg of
+//! motion whose two end stations lie in one region keeps every robot inside it, since each
+//! robot moves along a straight segment.
 //!
 //! A robot's centre keeps its footprint's reach from a region's sides where it may turn or
 //! walk ([`Box2::shrunk`] by the disc margin). A region too narrow for that is a *passage*
@@ -131,58 +131,101 @@ fn bounds(p: &Polygon) -> Box2 {
     Box2 { min, max }
 }
 
+/// Points added along each slanted obstacle edge to cut the grid of [`free_boxes`], so its free
+/// cells follow the edge as a staircase.
+const SLANT_CUTS: usize = 7;
+/// Most grid lines per axis in [`free_boxes`] (the obstacles' vertices and slanted edges cut
+/// it; beyond this, the cuts of slanted edges are dropped).
+pub const MAX_GRID_LINES: usize = 400;
+
 /// The maximal boxes of the workspace at least `clearance` from every obstacle.
+///
+/// The grid is cut at every obstacle vertex, and at points along slanted edges, shifted by the
+/// clearance either way; a cell is free when its Euclidean distance to every obstacle polygon is
+/// at least the clearance (exact for rectilinear obstacles, a staircase along slanted edges).
 pub fn free_boxes(ws: &Workspace, obstacles: &[Obstacle], clearance: f64) -> Vec<Box2> {
     let (hw, hh) = (ws.width / 2.0, ws.height / 2.0);
-    let blocks: Vec<Box2> = obstacles
-        .iter()
-        .map(|o| {
-            let b = bounds(&o.polygon);
-            Box2 {
-                min: b.min.add_scalar(-clearance),
-                max: b.max.add_scalar(clearance),
+    let cuts = |slanted: bool| {
+        let mut xs = vec![-hw, hw];
+        let mut ys = vec![-hh, hh];
+        for o in obstacles {
+            for (a, b) in o.polygon.edges() {
+                let steps = if slanted && a.x != b.x && a.y != b.y {
+                    SLANT_CUTS + 1
+                } else {
+                    1
+                };
+                for k in 0..steps {
+                    let p = a + (b - a) * (k as f64 / steps as f64);
+                    xs.extend([p.x - clearance, p.x + clearance].map(|x| x.clamp(-hw, hw)));
+                    ys.extend([p.y - clearance, p.y + clearance].map(|y| y.clamp(-hh, hh)));
+                }
             }
-        })
-        .collect();
-    let mut xs = vec![-hw, hw];
-    let mut ys = vec![-hh, hh];
-    for b in &blocks {
-        xs.extend([b.min.x.clamp(-hw, hw), b.max.x.clamp(-hw, hw)]);
-        ys.extend([b.min.y.clamp(-hh, hh), b.max.y.clamp(-hh, hh)]);
+        }
+        for v in [&mut xs, &mut ys] {
+            v.sort_by(f64::total_cmp);
+            v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        }
+        (xs, ys)
+    };
+    let (mut xs, mut ys) = cuts(true);
+    if xs.len().max(ys.len()) > MAX_GRID_LINES {
+        (xs, ys) = cuts(false);
     }
-    for v in [&mut xs, &mut ys] {
-        v.sort_by(f64::total_cmp);
-        v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    if xs.len().max(ys.len()) > MAX_GRID_LINES {
+        return Vec::new();
     }
     let (nx, ny) = (xs.len() - 1, ys.len() - 1);
     let free = |i: usize, j: usize| {
-        let c = Point::new(0.5 * (xs[i] + xs[i + 1]), 0.5 * (ys[j] + ys[j + 1]));
-        !blocks.iter().any(|b| b.contains(c, 0.0))
+        let corners = |e: f64| {
+            Polygon::new(vec![
+                Point::new(xs[i] + e, ys[j] + e),
+                Point::new(xs[i + 1] - e, ys[j] + e),
+                Point::new(xs[i + 1] - e, ys[j + 1] - e),
+                Point::new(xs[i] + e, ys[j + 1] - e),
+            ])
+        };
+        // The cell's interior misses the obstacle, and the cell keeps the clearance.
+        let (cell, inner) = (corners(0.0), corners(1e-9));
+        obstacles
+            .iter()
+            .all(|o| !inner.overlaps(&o.polygon) && cell.distance(&o.polygon) >= clearance - 1e-9)
     };
     let grid: Vec<Vec<bool>> = (0..nx)
         .map(|i| (0..ny).map(|j| free(i, j)).collect())
         .collect();
-    let all_free = |i0: usize, i1: usize, j0: usize, j1: usize| {
-        (i0..=i1).all(|i| (j0..=j1).all(|j| grid[i][j]))
-    };
+    // Free cells from (i, j) upwards, and blocked cells per row before column i.
+    let mut up = vec![vec![0usize; ny + 1]; nx];
+    for (i, column) in grid.iter().enumerate() {
+        for j in (0..ny).rev() {
+            up[i][j] = if column[j] { up[i][j + 1] + 1 } else { 0 };
+        }
+    }
+    let mut blocked_before = vec![vec![0usize; nx + 1]; ny];
+    for (j, row) in blocked_before.iter_mut().enumerate() {
+        for i in 0..nx {
+            row[i + 1] = row[i] + usize::from(!grid[i][j]);
+        }
+    }
+    // A rectangle of columns i0..=i1 from row j up, as high as its lowest column: maximal when
+    // no side can move out.
     let mut out = Vec::new();
-    for i0 in 0..nx {
-        for i1 in i0..nx {
-            for j0 in 0..ny {
-                for j1 in j0..ny {
-                    if !all_free(i0, i1, j0, j1) {
-                        continue;
-                    }
-                    let grows = (i0 > 0 && all_free(i0 - 1, i1, j0, j1))
-                        || (i1 + 1 < nx && all_free(i0, i1 + 1, j0, j1))
-                        || (j0 > 0 && all_free(i0, i1, j0 - 1, j1))
-                        || (j1 + 1 < ny && all_free(i0, i1, j0, j1 + 1));
-                    if !grows {
-                        out.push(Box2 {
-                            min: Point::new(xs[i0], ys[j0]),
-                            max: Point::new(xs[i1 + 1], ys[j1 + 1]),
-                        });
-                    }
+    for j in 0..ny {
+        for i0 in 0..nx {
+            let mut height = usize::MAX;
+            for i1 in i0..nx {
+                height = height.min(up[i1][j]);
+                if height == 0 {
+                    break;
+                }
+                let left = i0 == 0 || up[i0 - 1][j] < height;
+                let right = i1 + 1 == nx || up[i1 + 1][j] < height;
+                let down = j == 0 || blocked_before[j - 1][i1 + 1] > blocked_before[j - 1][i0];
+                if left && right && down {
+                    out.push(Box2 {
+                        min: Point::new(xs[i0], ys[j]),
+                        max: Point::new(xs[i1 + 1], ys[j + height]),
+                    });
                 }
             }
         }
