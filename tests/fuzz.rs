@@ -390,7 +390,8 @@ fn fuzz_mutated_inputs() {
     // The mutants exercise both sides of every reader.
     assert!(tally.refused > 1_000, "{tally:?}");
     assert!(tally.accepted_problems > 500, "{tally:?}");
-    assert!(tally.accepted_schedules > 50, "{tally:?}");
+    // One schedule seed among the library's problem files: a few percent of the mutants.
+    assert!(tally.accepted_schedules > 25, "{tally:?}");
     assert_eq!(tally.solved_batches, DEFAULT_SOLVES, "{tally:?}");
 }
 

@@ -299,10 +299,6 @@ impl Planner for Exact {
         "exact"
     }
 
-    fn not_applicable(&self, problem: &crate::problem::Problem) -> Option<String> {
-        super::ignores_obstacles(problem)
-    }
-
     /// Every runner-up: shortening can reorder them.
     fn shortened(&self) -> usize {
         1 + self.runners_up
@@ -319,6 +315,9 @@ impl Planner for Exact {
                 inst.n(),
                 self.max_robots
             )));
+        }
+        if !inst.obstacles.is_empty() {
+            return super::maneuver::Maneuver::around(self.clone()).plan(inst);
         }
         if open_slots(inst).len() > inst.kinds.iter().map(|k| k.count).sum::<usize>() {
             return Err(PlanError::Infeasible(

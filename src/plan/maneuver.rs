@@ -28,9 +28,16 @@ pub struct Maneuver {
 
 impl Default for Maneuver {
     fn default() -> Self {
+        Maneuver::around(Relaxed::default())
+    }
+}
+
+impl Maneuver {
+    /// Around the obstacles, with the discrete choices of `inner` (which plans without them).
+    pub fn around(inner: impl Planner + 'static) -> Maneuver {
         Maneuver {
             max_chains: 400,
-            inner: Box::new(Relaxed::default()),
+            inner: Box::new(inner),
         }
     }
 }
@@ -140,12 +147,29 @@ impl Planner for Maneuver {
         "maneuver"
     }
 
+    fn shortened(&self) -> usize {
+        self.inner.shortened()
+    }
+
+    fn whole_step_variants(&self) -> Option<usize> {
+        self.inner.whole_step_variants()
+    }
+
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
         let n = inst.n();
-        let base = if open_slots(inst).is_empty() && !assignment_is_free(inst) {
-            choices::choice(inst, &[], (0..n).collect())
+        // The discrete choices, made without the obstacles.
+        let inner = if open_slots(inst).is_empty() && !assignment_is_free(inst) {
+            None
+        } else if inst.obstacles.is_empty() {
+            Some(self.inner.plan(inst)?)
         } else {
-            self.inner.plan(inst)?.choice
+            let mut clear = inst.clone();
+            clear.obstacles.clear();
+            Some(self.inner.plan(&clear)?)
+        };
+        let base = match &inner {
+            Some(c) => c.choice.clone(),
+            None => choices::choice(inst, &[], (0..n).collect()),
         };
         if inst.obstacles.is_empty() {
             let sol = continuous::solve(inst, &base)?;
@@ -287,11 +311,18 @@ impl Planner for Maneuver {
             }
         }
         let notes = vec![format!("{tried} region chains tried")];
+        // Obstacles only take plans away: the inner planner's bounds without them still hold,
+        // its step bound for plans as accurate as its own.
+        let tol = continuous::EXACT_ERROR_SQ;
+        let (step_bound, error_bound) = inner.map_or((None, None), |c| {
+            let as_accurate = sol.error_sq <= c.continuous.error_sq * (1.0 + 1e-6) + tol;
+            (c.step_bound.filter(|_| as_accurate), c.error_bound)
+        });
         Ok(Candidate {
             choice,
             continuous: sol,
-            step_bound: None,
-            error_bound: None,
+            step_bound,
+            error_bound,
             exhaustive: false,
             notes,
             alternatives: Vec::new(),

@@ -147,15 +147,14 @@ impl Planner for Relaxed {
         "relaxed"
     }
 
-    fn not_applicable(&self, problem: &crate::problem::Problem) -> Option<String> {
-        super::ignores_obstacles(problem)
-    }
-
     fn whole_step_variants(&self) -> Option<usize> {
         Some(self.variants_up_to)
     }
 
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
+        if !inst.obstacles.is_empty() {
+            return super::maneuver::Maneuver::around(self.clone()).plan(inst);
+        }
         let n = inst.n();
         let open = open_slots(inst);
         if open.len() > inst.kinds.iter().map(|k| k.count).sum::<usize>() {
