@@ -20,9 +20,11 @@ pub use crate::status::Status;
 /// Relative tolerance within which a bound meeting the objective proves a plan optimal.
 pub const OPTIMALITY_TOLERANCE: f64 = 1e-9;
 
-/// Room (in tumble lengths) kept from the walls at every tumble leg when a plan whose split
-/// tumbles left the workspace is planned again.
-const REPAIR_TUMBLE_ROOM: f64 = 0.5;
+/// The repairs of a plan whose split tumbles left the workspace, one after the other: room (in
+/// tumble lengths) kept from the walls at every tumble leg (a split tumble strays from its
+/// chord by sin(gamma) tumble lengths, its two headings gamma off the chord), and tumbles a
+/// split may take beyond the fewest.
+const REPAIRS: [(f64, usize); 4] = [(0.5, 0), (1.0, 0), (0.0, 2), (0.5, 2)];
 
 /// Everything known about one problem solved by one planner.
 #[derive(Debug, Clone)]
@@ -125,7 +127,7 @@ pub fn solve_within(problem: &Problem, planner: &dyn Planner, deadline: Option<I
             0.0,
         );
     }
-    let first = solve_with_room(problem, planner, 0.0, deadline);
+    let first = solve_with_room(problem, planner, (0.0, 0), deadline);
     // Repair: a plan whose split tumbles strayed out of the workspace is planned again with
     // room for them at every tumble leg.
     let strayed = first.status == Status::FailedVerification
@@ -135,27 +137,34 @@ pub fn solve_within(problem: &Problem, planner: &dyn Planner, deadline: Option<I
     if !strayed {
         return first;
     }
-    let mut second = solve_with_room(problem, planner, REPAIR_TUMBLE_ROOM, deadline);
-    second.solve_ms += first.solve_ms;
-    if matches!(second.status, Status::Solved | Status::Approximate) {
-        second.notes.push(
-            "re-planned with room for split tumbles after the first plan left the workspace".into(),
-        );
-        second
-    } else {
-        first
+    let mut spent = first.solve_ms;
+    for (room, extra) in REPAIRS {
+        let mut again = solve_with_room(problem, planner, (room, extra), deadline);
+        spent += again.solve_ms;
+        if matches!(again.status, Status::Solved | Status::Approximate) {
+            again.solve_ms = spent;
+            again.notes.push(format!(
+                "re-planned with {room} tumble lengths of room for split tumbles (and up to {extra} more tumbles per split) after the first plan left the workspace"
+            ));
+            return again;
+        }
+    }
+    Report {
+        solve_ms: spent,
+        ..first
     }
 }
 
 fn solve_with_room(
     problem: &Problem,
     planner: &dyn Planner,
-    tumble_room: f64,
+    (tumble_room, extra_split_tumbles): (f64, usize),
     deadline: Option<Instant>,
 ) -> Report {
     let clock = Instant::now();
     let mut inst = Instance::new(problem);
     inst.tumble_room = tumble_room;
+    inst.extra_split_tumbles = extra_split_tumbles;
     inst.deadline = deadline;
     let name = planner.name();
     let ms = |c: &Instant| c.elapsed().as_secs_f64() * 1e3;

@@ -2,11 +2,12 @@
 //! different separations above a wall with one channel, to end below it (the paper's Fig. 10).
 //!
 //! The wall lies across the default 120 x 120 mm workspace at `|y| <= h` (h in 3..6 mm) with a
-//! channel of width 8..24 mm centred at x in -15..15 mm; the robots (two different separations
+//! channel of width 4..24 mm centred at x in -15..15 mm; the robots (two different separations
 //! of 3, 5, 7, 9 mm) start 20..45 mm above the middle line and must end 20..45 mm below it,
 //! each pair 2 mm more than the minimum distance (9..12 mm) to 32 mm apart, in the same
-//! left-to-right order. Narrow channels are infeasible by design (the footprints are
-//! 10 x 3 mm).
+//! left-to-right order. The footprints are 10 x 3 mm: every channel is wider than 3.5 mm (the
+//! width plus the default clearance of 0.25 mm a side); through one narrower than 10.4 mm (the
+//! diagonal) the robots tumble in single file.
 
 use super::{half, milli, uniform};
 use crate::geometry::{Point, Polygon};
@@ -20,7 +21,7 @@ pub(super) fn reverse(rng: &mut ChaCha8Rng, name: String, seed: u64) -> Problem 
     let first = rng.gen_range(0..4);
     let second = (first + 1 + rng.gen_range(0..3)) % 4;
     let seps = [PAPER_SEPARATIONS_MM[first], PAPER_SEPARATIONS_MM[second]];
-    let width = half(uniform(rng, 8.0, 24.0));
+    let width = half(uniform(rng, 4.0, 24.0));
     let centre = half(uniform(rng, -15.0, 15.0));
     let h = half(uniform(rng, 3.0, 6.0));
     let min_distance = half(uniform(rng, 9.0, 12.0));

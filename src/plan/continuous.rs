@@ -324,9 +324,12 @@ impl Model<'_> {
                     } else {
                         (lo2.y, hi2.y)
                     };
+                    // A given start stays where it is: room only from the next station on.
+                    let first = usize::from(inst.slots[i].start.is_some());
                     for k in (0..LEG_KINDS.len()).filter(|&k| !LEG_KINDS[k]) {
-                        prog.bound_expr(stations[k].clone(), l, h);
-                        prog.bound_expr(stations[k + 1].clone(), l, h);
+                        for at in [k, k + 1].into_iter().filter(|&at| at >= first) {
+                            prog.bound_expr(stations[at].clone(), l, h);
+                        }
                     }
                 }
                 // Each leg's end stations inside its free region.

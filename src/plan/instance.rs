@@ -35,6 +35,10 @@ pub struct Instance {
     /// split tumble leg strays up to about half a tumble from its chord. Zero at first; the
     /// repair after a failed verification raises it.
     pub tumble_room: f64,
+    /// Tumbles beyond the fewest that a split tumble leg may take where the fewest cannot keep
+    /// the robots inside and apart (their headings farther from the chord, in other
+    /// proportions). Zero at first; the last repair raises it.
+    pub extra_split_tumbles: usize,
     /// When planning must stop (the budget); none: no limit. It reaches every conic solve as
     /// Clarabel's time limit, and the planners' searches stop at it.
     pub deadline: Option<std::time::Instant>,
@@ -125,6 +129,7 @@ impl Instance {
             heading_deg: problem.heading_deg,
             obstacles: problem.obstacles.clone(),
             tumble_room: 0.0,
+            extra_split_tumbles: 0,
             deadline: None,
         }
     }

@@ -396,21 +396,27 @@ impl<'a> Builder<'a> {
         if whole >= 1.0 && (len - whole).abs() < 1e-9 {
             return self.tumble_group(d / len, whole as usize);
         }
-        let total = (len.ceil() as usize).max(2);
-        let (m1, m2) = (total.div_ceil(2), total / 2);
+        let least = (len.ceil() as usize).max(2);
         let (a0, b0) = (self.a, self.b);
         let tumble_turn = |u: Point| {
             let off = wrap_deg(angle_of(u) - self.heading).abs();
             off.min(180.0 - off)
         };
-        let runs = match Self::plan_split(
-            d,
-            m1,
-            m2,
-            1.0,
-            |from, to| self.run_ok((a0, b0 + from), (a0, b0 + to)),
-            (self.split == SplitOrder::LeastTurn).then_some(&tumble_turn as &dyn Fn(Point) -> f64),
-        ) {
+        // The fewest tumbles whose split keeps the robots inside and apart, or a few more
+        // where the instance allows.
+        let split = (least..=least + self.inst.extra_split_tumbles).find_map(|total| {
+            Self::plan_split(
+                d,
+                total.div_ceil(2),
+                total / 2,
+                1.0,
+                |from, to| self.run_ok((a0, b0 + from), (a0, b0 + to)),
+                (self.split == SplitOrder::LeastTurn)
+                    .then_some(&tumble_turn as &dyn Fn(Point) -> f64),
+            )
+        });
+        let (m1, m2) = (least.div_ceil(2), least / 2);
+        let runs = match split {
             Some(runs) => runs,
             // Overshoot when the region allows: through a channel that takes the robots deeper
             // into the region beyond, away from the obstacles' edges.
