@@ -261,8 +261,8 @@ fn name_folders(files: &[&PathBuf]) -> Vec<Entry> {
 }
 
 /// Whether `name` is exactly one ordinary path component (a second guard behind the
-/// validation of names).
-fn is_one_component(name: &str) -> bool {
+/// validation of names): safe as an output folder.
+pub fn is_one_component(name: &str) -> bool {
     let mut parts = Path::new(name).components();
     matches!(
         (parts.next(), parts.next()),

@@ -29,6 +29,7 @@ pub mod plan;
 pub mod problem;
 pub mod report;
 pub mod robot;
+pub mod robustness;
 pub mod sim;
 pub mod solver;
 pub mod status;

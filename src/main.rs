@@ -58,6 +58,65 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
+    /// Monte Carlo of plans executed with slip: each problem planned once, then `--runs` runs
+    /// open loop and closed loop (measured with camera noise every `--replan-every` steps and
+    /// re-planned from the measurement). Writes DIR/robustness.csv, DIR/summary.md and
+    /// DIR/<problem>/cdf.svg (see results/README.md).
+    Robustness {
+        /// Problem files or folders.
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+        /// The planner of the plan and of every re-plan.
+        #[arg(long, default_value = "relaxed")]
+        planner: String,
+        /// Runs per problem, each open and closed (1 to 100,000).
+        #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        runs: u32,
+        /// Seed of run 0 (run k: seed + k).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Steps between two measurements in the closed loop (1 to 1000).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+        replan_every: u32,
+        /// Camera noise per axis (mm).
+        #[arg(long, default_value_t = 0.1)]
+        camera_sigma: f64,
+        /// Relative spread of a pivot step's sweep (default: the file's `[slip]`, else the model's default).
+        #[arg(long)]
+        sigma_sweep: Option<f64>,
+        /// Slide of the pivot point per step (mm, each axis) (default: the file's `[slip]`, else the model's default).
+        #[arg(long)]
+        sigma_pivot: Option<f64>,
+        /// Relative spread of a tumble's advance (default: the file's `[slip]`, else the model's default).
+        #[arg(long)]
+        sigma_tumble: Option<f64>,
+        /// The closed loop stops once every robot is measured this close to its target (mm).
+        #[arg(long, default_value_t = 0.3)]
+        tolerance: f64,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Re-plan from measured positions: plan PROBLEM (as `solve` does), then plan on from the
+    /// positions in `--measured` (`robot,x_mm,y_mm`, names as in assignment.csv) to the same
+    /// targets, and write the continuation plan's files (assignment, schedule, field,
+    /// trajectory, figure) into DIR. Exits 0 when the continuation is verified.
+    Replan {
+        /// The problem file.
+        problem: PathBuf,
+        /// Measured positions (CSV: robot,x_mm,y_mm).
+        #[arg(long)]
+        measured: PathBuf,
+        /// The shared heading now (deg; default: the plan's at its start).
+        #[arg(long)]
+        heading: Option<f64>,
+        /// The planner of the plan and of the continuation.
+        #[arg(long, default_value = "relaxed")]
+        planner: String,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Compare planners: run each on every problem (files, folders, generated instances), one
     /// row per run in DIR/runs.csv, aggregates per planner in DIR/compare.csv and
     /// DIR/compare.md, box plots DIR/time.svg and DIR/steps.svg (see results/README.md).
@@ -151,6 +210,160 @@ enum Failure {
     Batch(#[from] batch::BatchError),
     #[error("{0} of {1} plans could not be written")]
     ExportFailed(usize, usize),
+    #[error("{0}")]
+    Output(#[from] magswarm::robustness::output::OutputError),
+}
+
+/// The planner called `name`, or a usage error naming the planners there are.
+fn planner_named(name: &str) -> Result<Box<dyn magswarm::plan::Planner>, Failure> {
+    magswarm::plan::planner(name).ok_or_else(|| {
+        Failure::Usage(format!(
+            "unknown planner '{name}' ({})",
+            magswarm::plan::PLANNERS.join(", ")
+        ))
+    })
+}
+
+/// `magswarm replan`: the plan, then its continuation from the measured positions.
+fn replan(
+    problem_file: &Path,
+    measured: &Path,
+    heading: Option<f64>,
+    planner_name: &str,
+    out: &Path,
+) -> Result<(), Failure> {
+    use magswarm::pipeline;
+    let planner = planner_named(planner_name)?;
+    let problem = magswarm::load_problem(problem_file)?;
+    let first = pipeline::solve(&problem, planner.as_ref());
+    let plan = match (&first.plan, first.status.verified()) {
+        (Some(plan), true) => plan,
+        _ => {
+            return Err(Failure::Nothing(format!(
+                "{}: no verified plan to go on from ({}: {})",
+                problem_file.display(),
+                first.status,
+                first.reason.clone().unwrap_or_default()
+            )))
+        }
+    };
+    let names: Vec<String> = plan.robots.iter().map(|r| r.name.clone()).collect();
+    let positions = input::load_positions(measured, &names)?;
+    let heading = heading.unwrap_or(plan.heading_deg);
+    let next = magswarm::robustness::continuation(&problem, plan, &positions, heading)
+        .map_err(|e| Failure::Usage(format!("{}: {e}", measured.display())))?;
+    let report = pipeline::solve(&next, planner.as_ref());
+    export::write_report_dir(out, &next, &report)?;
+    print!("{}", magswarm::report::text(&report));
+    if !report.status.verified() {
+        return Err(Failure::Nothing(format!(
+            "the continuation is {}: {}",
+            report.status,
+            report.reason.clone().unwrap_or_default()
+        )));
+    }
+    Ok(())
+}
+
+/// Slip spreads given on the command line, over the files' `[slip]`.
+struct SlipFlags {
+    sigma_sweep: Option<f64>,
+    sigma_pivot: Option<f64>,
+    sigma_tumble: Option<f64>,
+}
+
+/// `magswarm robustness`: every problem's Monte Carlo, then the outputs.
+fn robustness(
+    paths: &[PathBuf],
+    planner_name: &str,
+    settings: &magswarm::robustness::Settings,
+    flags: SlipFlags,
+    out: &Path,
+) -> Result<(), Failure> {
+    use magswarm::robustness::{self as rb, output::Study};
+    let planner = planner_named(planner_name)?;
+    for (what, v, lo, hi) in [
+        ("--camera-sigma", settings.camera_sigma_mm, 0.0, 100.0),
+        ("--sigma-sweep", flags.sigma_sweep.unwrap_or(0.0), 0.0, 10.0),
+        (
+            "--sigma-pivot",
+            flags.sigma_pivot.unwrap_or(0.0),
+            0.0,
+            100.0,
+        ),
+        (
+            "--sigma-tumble",
+            flags.sigma_tumble.unwrap_or(0.0),
+            0.0,
+            10.0,
+        ),
+        ("--tolerance", settings.tolerance_mm, 0.0, 1000.0),
+    ] {
+        if !(v.is_finite() && (lo..=hi).contains(&v)) {
+            return Err(Failure::Usage(format!("{what} {v} is not in {lo} to {hi}")));
+        }
+    }
+    let files: Vec<PathBuf> = files_of(paths)?
+        .into_iter()
+        .filter(|f| !batch::is_schedule(f))
+        .collect();
+    let mut problems = Vec::with_capacity(files.len());
+    for f in &files {
+        let p = magswarm::load_problem(f)?;
+        if !batch::is_one_component(&p.name)
+            || problems
+                .iter()
+                .any(|q: &magswarm::Problem| q.name.eq_ignore_ascii_case(&p.name))
+        {
+            return Err(Failure::Usage(format!(
+                "{}: name: '{}' cannot name an output folder (or names another problem too)",
+                f.display(),
+                p.name
+            )));
+        }
+        problems.push(p);
+    }
+    if problems.is_empty() {
+        return Err(Failure::Nothing("no problem files were given".into()));
+    }
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::new((problems.len() * settings.runs) as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let mut studies = Vec::new();
+    let mut failed = 0;
+    for p in &problems {
+        let slip = magswarm::sim::slip::Slip {
+            sigma_sweep: flags.sigma_sweep.unwrap_or(p.slip.sigma_sweep),
+            sigma_pivot_mm: flags.sigma_pivot.unwrap_or(p.slip.sigma_pivot_mm),
+            sigma_tumble: flags.sigma_tumble.unwrap_or(p.slip.sigma_tumble),
+        };
+        let settings = rb::Settings { slip, ..*settings };
+        match rb::study(p, planner.as_ref(), &settings, &|| bar.inc(1)) {
+            Ok((plan, runs)) => studies.push(Study {
+                problem: &p.name,
+                robots: plan.robots.iter().map(|r| r.name.clone()).collect(),
+                plan_steps: plan.schedule.len(),
+                runs,
+                within_mm: 1.0,
+            }),
+            Err(e) => {
+                failed += 1;
+                eprintln!("error: {e}");
+            }
+        }
+    }
+    bar.finish_and_clear();
+    rb::output::write(out, &studies)?;
+    print!("{}", rb::output::summary(&studies));
+    if failed > 0 {
+        return Err(Failure::Nothing(format!(
+            "{failed} of {} problems had no plan to execute",
+            problems.len()
+        )));
+    }
+    Ok(())
 }
 
 fn exit_code(failure: &Failure) -> u8 {
@@ -165,6 +378,7 @@ fn exit_code(failure: &Failure) -> u8 {
         | Failure::Batch(BatchError::Jobs(_)) => 2,
         Failure::Sim(_) => 3,
         Failure::Export(_)
+        | Failure::Output(_)
         | Failure::ExportFailed(..)
         | Failure::Batch(BatchError::OutputFolder { .. })
         | Failure::Batch(BatchError::Summary(_)) => 4,
@@ -187,6 +401,41 @@ fn main() -> ExitCode {
             jobs,
             format,
         } => solve(&paths, &planner, out.as_deref(), jobs, format),
+        Command::Replan {
+            problem,
+            measured,
+            heading,
+            planner,
+            out,
+        } => replan(&problem, &measured, heading, &planner, &out),
+        Command::Robustness {
+            paths,
+            planner,
+            runs,
+            seed,
+            replan_every,
+            camera_sigma,
+            sigma_sweep,
+            sigma_pivot,
+            sigma_tumble,
+            tolerance,
+            out,
+        } => {
+            let settings = magswarm::robustness::Settings {
+                runs: runs as usize,
+                seed,
+                replan_every: replan_every as usize,
+                camera_sigma_mm: camera_sigma,
+                tolerance_mm: tolerance,
+                ..Default::default()
+            };
+            let slip = SlipFlags {
+                sigma_sweep,
+                sigma_pivot,
+                sigma_tumble,
+            };
+            robustness(&paths, &planner, &settings, slip, &out)
+        }
         Command::Compare {
             paths,
             planners,

@@ -315,6 +315,9 @@ pub struct Problem {
     pub obstacles: Vec<Obstacle>,
     pub limits: Limits,
     pub coils: CoilSystem,
+    /// How the robots slip when a plan is executed (`magswarm robustness`); the defaults
+    /// unless the file has a `[slip]` table.
+    pub slip: crate::sim::slip::Slip,
     /// What the file says its planners give (`[expect]`).
     pub expect: Expectation,
 }

@@ -10,6 +10,8 @@ use thiserror::Error;
 
 use crate::geometry::Point;
 
+pub mod slip;
+
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SimError {
     #[error("robot '{robot}' has no pivot mode {mode} (step {step})")]

@@ -13,4 +13,5 @@ mod maneuvers;
 mod model;
 mod planning;
 mod planted;
+mod robustness;
 mod util;

@@ -176,6 +176,7 @@ fn base_problem(name: String, description: String) -> Problem {
         obstacles: Vec::new(),
         limits: Limits::default(),
         coils: CoilSystem::paper(),
+        slip: Default::default(),
         expect: Default::default(),
     }
 }

@@ -87,6 +87,7 @@ pub(super) fn reverse(rng: &mut ChaCha8Rng, name: String, seed: u64) -> Problem 
             ..Limits::default()
         },
         coils: Default::default(),
+        slip: Default::default(),
         expect: Default::default(),
     }
 }

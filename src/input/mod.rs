@@ -1,11 +1,13 @@
 //! Reading problem and schedule files (TOML), with errors that name the file and the field.
 
+mod positions;
 mod problem_file;
 mod problem_schema;
 mod problem_writer;
 pub mod ranges;
 mod schedule_file;
 
+pub use positions::load_positions;
 pub use problem_file::{
     load_problem, parse_problem, problem_name_problem, RESERVED_NAMES, UNBOUNDED_MM,
 };

@@ -1,8 +1,8 @@
 //! The problem file format (see problems/README.md).
 
 use super::problem_schema::{
-    RawCoils, RawLimits, RawObstacle, RawProblem, RawRange, RawRange2, RawStartRegion, RawSwarm,
-    RawTargets,
+    RawCoils, RawLimits, RawObstacle, RawProblem, RawRange, RawRange2, RawSlip, RawStartRegion,
+    RawSwarm, RawTargets,
 };
 use super::ranges::{self, MAX_ROBOTS};
 
@@ -14,6 +14,7 @@ use crate::problem::{
     Pattern, Problem, Region2, RobotSlot, StartRegion, Targets, Workspace, PAPER_FIELD_MT,
 };
 use crate::robot::Design;
+use crate::sim::slip::Slip;
 use crate::status::Status;
 use std::collections::HashSet;
 use std::path::Path;
@@ -85,6 +86,7 @@ fn convert(check: &mut Checker, raw: RawProblem, stem: String) -> Option<Problem
         .unwrap_or(0.0);
     let limits = limits(check, &raw.limits);
     let coils = coils(check, &raw.coils);
+    let slip = slip(check, raw.slip.as_ref());
     let start_region = raw
         .start_region
         .as_ref()
@@ -192,7 +194,41 @@ fn convert(check: &mut Checker, raw: RawProblem, stem: String) -> Option<Problem
         obstacles,
         limits: limits?,
         coils: coils?,
+        slip: slip?,
         expect,
+    })
+}
+
+/// `[slip]`: the spreads of the slip model, each defaulted.
+fn slip(check: &mut Checker, raw: Option<&RawSlip>) -> Option<Slip> {
+    let d = Slip::default();
+    let Some(raw) = raw else { return Some(d) };
+    let mut get = |key: &str, v: Option<f64>, default: f64, range: &ranges::Plausible| match v {
+        None => Some(default),
+        Some(v) => check.within(&format!("slip.{key}"), v, range),
+    };
+    let sweep = get(
+        "sigma_sweep",
+        raw.sigma_sweep,
+        d.sigma_sweep,
+        &ranges::RELATIVE_SPREAD,
+    );
+    let pivot = get(
+        "sigma_pivot_mm",
+        raw.sigma_pivot_mm,
+        d.sigma_pivot_mm,
+        &ranges::SLIDE_MM,
+    );
+    let tumble = get(
+        "sigma_tumble",
+        raw.sigma_tumble,
+        d.sigma_tumble,
+        &ranges::RELATIVE_SPREAD,
+    );
+    Some(Slip {
+        sigma_sweep: sweep?,
+        sigma_pivot_mm: pivot?,
+        sigma_tumble: tumble?,
     })
 }
 

@@ -34,6 +34,8 @@ pub(super) struct RawProblem {
     #[serde(default, skip_serializing_if = "RawCoils::is_unset")]
     pub(super) coils: RawCoils,
     #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) slip: Option<RawSlip>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) expect: Option<std::collections::BTreeMap<String, Status>>,
 }
 
@@ -174,6 +176,17 @@ pub(super) struct RawLimits {
     pub(super) min_distance_mm: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) obstacle_clearance_mm: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub(super) struct RawSlip {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) sigma_sweep: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) sigma_pivot_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) sigma_tumble: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize, Serialize)]

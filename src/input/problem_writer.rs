@@ -3,7 +3,7 @@
 use super::problem_file::UNBOUNDED_MM;
 use super::problem_schema::{
     RawCoilPair, RawCoils, RawFinalPlace, RawInventoryItem, RawLimits, RawObstacle, RawPattern,
-    RawProblem, RawRange, RawRange2, RawStartRegion, RawSwarm, RawTargets, RawWorkspace,
+    RawProblem, RawRange, RawRange2, RawSlip, RawStartRegion, RawSwarm, RawTargets, RawWorkspace,
 };
 use super::{OneOrMany, RawRobot};
 use crate::geometry::Point;
@@ -52,6 +52,11 @@ fn raw(problem: &Problem) -> RawProblem {
             .collect(),
         limits: limits(problem),
         coils: coils(&problem.coils),
+        slip: (problem.slip != Default::default()).then_some(RawSlip {
+            sigma_sweep: Some(problem.slip.sigma_sweep),
+            sigma_pivot_mm: Some(problem.slip.sigma_pivot_mm),
+            sigma_tumble: Some(problem.slip.sigma_tumble),
+        }),
         expect: expect(&problem.expect),
     }
 }

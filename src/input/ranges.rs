@@ -105,6 +105,20 @@ pub const MIN_DISTANCE_MM: Plausible = Plausible {
     unit: "mm",
     what: "a minimum distance",
 };
+/// A relative spread of the slip model: none to ten times the motion.
+pub const RELATIVE_SPREAD: Plausible = Plausible {
+    min: 0.0,
+    max: 10.0,
+    unit: "",
+    what: "a relative spread",
+};
+/// A slide of the slip model: none to 100 mm per step.
+pub const SLIDE_MM: Plausible = Plausible {
+    min: 0.0,
+    max: 100.0,
+    unit: "mm",
+    what: "a slide",
+};
 /// Gap kept from obstacles: none to 100 mm.
 pub const OBSTACLE_CLEARANCE_MM: Plausible = Plausible {
     min: 0.0,

@@ -662,6 +662,17 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal) -> Option<Vec<f64>> {
     small(&z).then_some(z)
 }
 
+/// `schedule`'s shape with its sweeps and turns refitted to make `goal` exactly (from the
+/// goal's heading); `None` when the shape cannot, or is longer than [`MAX_PRIMITIVES`].
+pub fn refit_schedule(goal: &Goal, schedule: &Schedule) -> Option<Schedule> {
+    if schedule.len() > MAX_PRIMITIVES {
+        return None;
+    }
+    let (prims, z0) = from_schedule(schedule, goal);
+    let z = refit(&prims, z0, goal)?;
+    Some(schedule_of(&prims, &z, goal))
+}
+
 /// Which moves of a round [`shorten`] tries first. The search takes the first move that fits
 /// and is accepted, so the order can lead it to different ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
