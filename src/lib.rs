@@ -14,6 +14,7 @@
 //! on nothing above it; nothing reaches back up the flow.
 
 pub mod batch;
+pub mod calibrate;
 pub mod closed_form;
 pub mod compare;
 pub mod controllability;

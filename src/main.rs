@@ -117,6 +117,25 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Fit the model to tracking data: from a plan folder (assignment.csv, schedule.csv) and
+    /// the experiment's tracking file (`t_s,robot,x_mm,y_mm`, camera frame), each robot's
+    /// effective pivot separation and tumble length and the camera's similarity transform, by
+    /// nonlinear least squares. Writes DIR/calibration.csv, DIR/camera.csv, DIR/fit.svg and,
+    /// with --problem, DIR/calibrated.toml.
+    Calibrate {
+        /// A plan folder as `solve` writes it.
+        #[arg(long)]
+        plan: PathBuf,
+        /// The tracking file.
+        #[arg(long)]
+        tracking: PathBuf,
+        /// The plan's problem file, to write with the calibrated robots.
+        #[arg(long)]
+        problem: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Compare planners: run each on every problem (files, folders, generated instances), one
     /// row per run in DIR/runs.csv, aggregates per planner in DIR/compare.csv and
     /// DIR/compare.md, box plots DIR/time.svg and DIR/steps.svg (see results/README.md).
@@ -212,6 +231,34 @@ enum Failure {
     ExportFailed(usize, usize),
     #[error("{0}")]
     Output(#[from] magswarm::robustness::output::OutputError),
+    #[error("{0}")]
+    Calibration(#[from] magswarm::calibrate::OutputError),
+}
+
+/// `magswarm calibrate`: read, fit, write.
+fn calibrate(
+    plan_dir: &Path,
+    tracking: &Path,
+    problem: Option<&Path>,
+    out: &Path,
+) -> Result<(), Failure> {
+    let plan = input::load_plan_dir(plan_dir)?;
+    let sightings = input::load_tracking(tracking, &plan.names)?;
+    let problem = problem.map(magswarm::load_problem).transpose()?;
+    let cal = magswarm::calibrate::calibrate(&plan, &sightings)
+        .map_err(|e| Failure::Nothing(format!("{}: {e}", tracking.display())))?;
+    magswarm::calibrate::write(out, &plan, &cal, &sightings, problem.as_ref())?;
+    println!(
+        "camera: rotation {:.4} deg, scale {:.5}, offset ({:.3}, {:.3}) mm",
+        cal.rotation_deg, cal.scale, cal.offset.x, cal.offset.y
+    );
+    for (i, name) in plan.names.iter().enumerate() {
+        println!(
+            "{name}: pivot separation {:.4} mm (nominal {}), tumble length {:.4} mm (nominal {}), rms residual {:.3} mm",
+            cal.separations[i], plan.separations[i], cal.tumble_lengths[i], plan.tumble_lengths[i], cal.rms_residual_mm[i]
+        );
+    }
+    Ok(())
 }
 
 /// The planner called `name`, or a usage error naming the planners there are.
@@ -379,6 +426,7 @@ fn exit_code(failure: &Failure) -> u8 {
         Failure::Sim(_) => 3,
         Failure::Export(_)
         | Failure::Output(_)
+        | Failure::Calibration(_)
         | Failure::ExportFailed(..)
         | Failure::Batch(BatchError::OutputFolder { .. })
         | Failure::Batch(BatchError::Summary(_)) => 4,
@@ -401,6 +449,12 @@ fn main() -> ExitCode {
             jobs,
             format,
         } => solve(&paths, &planner, out.as_deref(), jobs, format),
+        Command::Calibrate {
+            plan,
+            tracking,
+            problem,
+            out,
+        } => calibrate(&plan, &tracking, problem.as_deref(), &out),
         Command::Replan {
             problem,
             measured,

@@ -198,3 +198,99 @@ fn robustness_command_writes_rows_summary_and_cdf() {
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out.stderr).contains("--sigma-sweep -1"));
 }
+
+#[test]
+fn calibrate_command_recovers_a_known_robot_and_camera() {
+    use magswarm::calibrate::{predicted, Calibration};
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let dir = Dir::new();
+    let problem = root().join("problems/two_robots.toml");
+    let problem = problem.to_str().unwrap();
+    let out = dir.run(&["solve", problem, "--out", "plans"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let plan_dir = dir.path().join("plans/two_robots/relaxed");
+    let plan = magswarm::input::load_plan_dir(&plan_dir).unwrap();
+    // Separations 8 % and 6 % short, tumbles 2 % short; a camera turned -2.5 deg, scaled
+    // 0.98 and shifted; 0.3 mm noise at 30 frames per second, from a second before the
+    // schedule starts (those frames all at t_s = 0, the robots at their starts).
+    let truth = Calibration {
+        separations: vec![plan.separations[0] * 0.92, plan.separations[1] * 0.94],
+        tumble_lengths: plan.tumble_lengths.iter().map(|t| t * 0.98).collect(),
+        rotation_deg: -2.5,
+        scale: 0.98,
+        offset: Point::new(-4.0, 7.5),
+        rms_residual_mm: vec![0.0; 2],
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let noise = Normal::new(0.0, 0.3).unwrap();
+    let mut csv = String::from("t_s,robot,x_mm,y_mm\n");
+    let frames = (plan.schedule.duration_s() * 30.0) as usize;
+    for f in 0..=frames + 30 {
+        let t = f.saturating_sub(30) as f64 / 30.0;
+        for (i, name) in plan.names.iter().enumerate() {
+            let p = predicted(&plan, &truth, i, t);
+            let (dx, dy) = (noise.sample(&mut rng), noise.sample(&mut rng));
+            csv += &format!("{t},{name},{},{}\n", p.x + dx, p.y + dy);
+        }
+    }
+    dir.write("tracking.csv", &csv);
+    let plan_arg = plan_dir.to_str().unwrap();
+    let out = dir.run(&[
+        "calibrate",
+        "--plan",
+        plan_arg,
+        "--tracking",
+        "tracking.csv",
+        "--problem",
+        problem,
+        "--out",
+        "cal",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let read = |f: &str| std::fs::read_to_string(dir.path().join("cal").join(f)).unwrap();
+    let rows: Vec<Vec<String>> = read("calibration.csv")
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    for (i, row) in rows.iter().enumerate() {
+        let sep: f64 = row[2].parse().unwrap();
+        let tumble: f64 = row[4].parse().unwrap();
+        assert!((sep / truth.separations[i] - 1.0).abs() < 0.01, "{row:?}");
+        assert!(
+            (tumble / truth.tumble_lengths[i] - 1.0).abs() < 0.01,
+            "{row:?}"
+        );
+    }
+    let camera: Vec<f64> = read("camera.csv")
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!((camera[0] - truth.rotation_deg).abs() < 0.1, "{camera:?}");
+    assert!((camera[1] / truth.scale - 1.0).abs() < 1e-3, "{camera:?}");
+    assert!(read("fit.svg").contains("<title>"));
+    let calibrated = magswarm::load_problem(&dir.path().join("cal/calibrated.toml")).unwrap();
+    let r = calibrated.slots[0].robot.as_ref().unwrap();
+    assert!((r.primary_separation() / truth.separations[0] - 1.0).abs() < 0.01);
+    dir.write("bad.csv", "t_s,robot,x_mm,y_mm\n0,nobody,1,2\n");
+    let out = dir.run(&[
+        "calibrate",
+        "--plan",
+        plan_arg,
+        "--tracking",
+        "bad.csv",
+        "--out",
+        "x",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("bad.csv: row 1: robot"),
+        "{}",
+        text(&out.stderr)
+    );
+}

@@ -1,5 +1,6 @@
 //! Reading problem and schedule files (TOML), with errors that name the file and the field.
 
+mod plan_dir;
 mod positions;
 mod problem_file;
 mod problem_schema;
@@ -7,6 +8,7 @@ mod problem_writer;
 pub mod ranges;
 mod schedule_file;
 
+pub use plan_dir::{load_plan_dir, load_tracking, PlanFile, Sighting, MAX_TRACKING_ROWS};
 pub use positions::load_positions;
 pub use problem_file::{
     load_problem, parse_problem, problem_name_problem, RESERVED_NAMES, UNBOUNDED_MM,
