@@ -294,7 +294,9 @@ pub fn open_loop(plan: &Plan, settings: &Settings, run: usize) -> Run {
 /// as it is where that cannot be) and go on; once the plan is done, re-plan from the
 /// measurement with `planner`, unless the measured error is within the tolerance of the
 /// least any shared input can reach ([`floor_mm`] of the measurement). Also stop when a
-/// re-plan finds no step to take or fails, or when the step budget is spent.
+/// re-plan finds no step to take or fails, when its own slip would undo what it can gain
+/// ([`Slip::spread_mm`], the share a shared input corrects), or when the step budget is spent
+/// (a plan under way is finished).
 pub fn closed_loop(
     problem: &Problem,
     plan: &Plan,
