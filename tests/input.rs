@@ -189,6 +189,16 @@ const BAD: &[Bad] = &[
         "limits.lift_elevation_deg",
         "below 90",
     ),
+    bad(
+        "negative_obstacle_clearance.toml",
+        "limits.obstacle_clearance_mm",
+        "must not be negative",
+    ),
+    bad(
+        "slip_spread_too_large.toml",
+        "slip.sigma_sweep",
+        "50 is outside the plausible range of a relative spread, 0 to 10",
+    ),
     bad("unknown_coil_preset.toml", "coils.preset", "unknown preset"),
     bad("coil_turns_zero.toml", "coils.z.turns", "positive"),
     // Schedule files.

@@ -250,17 +250,21 @@ impl Checker {
             self.fail(field, format!("must not be negative, got {}", show(v)));
             None
         } else {
-            self.fail(
-                field,
+            self.fail(field, {
+                // " mm" after each number, or nothing for a ratio.
+                let unit = if range.unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" {}", range.unit)
+                };
                 format!(
-                    "{} {unit} is outside the plausible range of {what}, {} to {} {unit}",
+                    "{}{unit} is outside the plausible range of {what}, {} to {}{unit}",
                     show(v),
                     show(range.min),
                     show(range.max),
-                    unit = range.unit,
                     what = range.what
-                ),
-            );
+                )
+            });
             None
         }
     }
