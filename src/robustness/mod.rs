@@ -295,7 +295,8 @@ pub fn open_loop(plan: &Plan, settings: &Settings, run: usize) -> Run {
 /// measurement with `planner`, unless the measured error is within the tolerance of the
 /// least any shared input can reach ([`floor_mm`] of the measurement). Also stop when a
 /// re-plan finds no step to take or fails, when its own slip would undo what it can gain
-/// ([`Slip::spread_mm`], the share a shared input corrects), or when the step budget is spent
+/// ([`Slip::spread_mm`] of its slides and tumble advances, the share a shared input corrects),
+/// or when the step budget is spent
 /// (a plan under way is finished).
 pub fn closed_loop(
     problem: &Problem,
@@ -358,9 +359,14 @@ pub fn closed_loop(
         let report = replan(problem, plan, &measured, state.heading_deg, planner);
         replan_ms.push(clock.elapsed().as_secs_f64() * 1e3);
         replans += 1;
-        // A new plan whose own slip would undo what it gains is not worth its steps: of its
-        // slip's 2n dimensions, about 4 fall in the span a shared input corrects (all for
-        // two robots), the rest add to the floor and are no gain to lose.
+        // A new plan whose own slip would undo what it gains is not worth its steps. Its sweep
+        // errors are refitted away as it runs: its slides and tumble advances count. Of that
+        // slip's 2n dimensions about 4 fall in the span a shared input corrects (all for two
+        // robots); the rest add to the floor and are no gain to lose.
+        let uncorrected = Slip {
+            sigma_sweep: 0.0,
+            ..settings.slip
+        };
         let gain = seen - reachable.unwrap_or(0.0);
         let share = (4.0 / (2 * measured.len()) as f64).min(1.0).sqrt();
         match report
@@ -370,11 +376,7 @@ pub fn closed_loop(
             Some(next)
                 if !next.schedule.is_empty()
                     && share
-                        * settings.slip.spread_mm(
-                            &next.schedule,
-                            &robots.seps,
-                            &robots.tumbles,
-                        )
+                        * uncorrected.spread_mm(&next.schedule, &robots.seps, &robots.tumbles)
                         < gain =>
             {
                 current = next.schedule;
