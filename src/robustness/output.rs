@@ -35,7 +35,8 @@ struct Row<'a> {
     replans: usize,
 }
 
-/// Write `robustness.csv`, `summary.md` and each problem's `cdf.svg` into `dir`.
+/// Write `robustness.csv`, `summary.md` and each problem's `cdf.svg` into `dir` (a problem's
+/// folder only when its name is one plain path component).
 pub fn write(dir: &Path, studies: &[Study<'_>]) -> Result<(), OutputError> {
     let rows = studies.iter().flat_map(|s| {
         s.runs.iter().flat_map(move |r| {
@@ -54,6 +55,9 @@ pub fn write(dir: &Path, studies: &[Study<'_>]) -> Result<(), OutputError> {
     write_csv_file(&dir.join("robustness.csv"), |out| write_rows(out, rows))?;
     write_text(&dir.join("summary.md"), &summary(studies))?;
     for s in studies {
+        if !crate::batch::is_one_component(s.problem) {
+            return Err(OutputError::Name(s.problem.to_string()));
+        }
         let svg = cdf_svg(s)?;
         write_text(&dir.join(s.problem).join("cdf.svg"), &svg)?;
     }
@@ -67,6 +71,8 @@ pub enum OutputError {
     Export(#[from] ExportError),
     #[error(transparent)]
     Figure(#[from] FigureError),
+    #[error("the problem name '{0}' cannot name an output folder")]
+    Name(String),
 }
 
 fn of(runs: &[Run], mode: Mode, f: impl Fn(&Run) -> f64) -> Vec<f64> {
