@@ -38,6 +38,12 @@ struct Row<'a> {
 /// Write `robustness.csv`, `summary.md` and each problem's `cdf.svg` into `dir` (a problem's
 /// folder only when its name is one plain path component).
 pub fn write(dir: &Path, studies: &[Study<'_>]) -> Result<(), OutputError> {
+    if let Some(s) = studies
+        .iter()
+        .find(|s| !crate::batch::is_one_component(s.problem))
+    {
+        return Err(OutputError::Name(s.problem.to_string()));
+    }
     let rows = studies.iter().flat_map(|s| {
         s.runs.iter().flat_map(move |r| {
             r.errors.iter().zip(&s.robots).map(move |(&e, robot)| Row {
@@ -55,9 +61,6 @@ pub fn write(dir: &Path, studies: &[Study<'_>]) -> Result<(), OutputError> {
     write_csv_file(&dir.join("robustness.csv"), |out| write_rows(out, rows))?;
     write_text(&dir.join("summary.md"), &summary(studies))?;
     for s in studies {
-        if !crate::batch::is_one_component(s.problem) {
-            return Err(OutputError::Name(s.problem.to_string()));
-        }
         let svg = cdf_svg(s)?;
         write_text(&dir.join(s.problem).join("cdf.svg"), &svg)?;
     }
