@@ -26,16 +26,6 @@ pub enum Axis {
     Y,
 }
 
-impl Axis {
-    /// The unit vector along the axis.
-    pub fn unit(self) -> Point {
-        match self {
-            Axis::X => Point::new(1.0, 0.0),
-            Axis::Y => Point::new(0.0, 1.0),
-        }
-    }
-}
-
 /// A free region as one leg of motion uses it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LegRegion {
