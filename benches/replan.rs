@@ -1,8 +1,9 @@
 //! The step the experiment loop calls: a re-plan from measured positions
 //! (`robustness::replan`: the continuation problem, planned by `relaxed`, in whole steps and
-//! verified), for the library's two-robot problem and its designed-start patterns. The
-//! measured positions are the plan's starts moved by a fixed 0.4 mm, as slip and a camera
-//! would leave them.
+//! verified), for the library's two-robot problem and its designed-start patterns:
+//! `replan/start/NAME` from the plan's starts moved by a fixed 0.4 mm (the whole plan again),
+//! and `replan/correction/NAME` from its targets moved by 1 mm the same way (what the closed
+//! loop asks once a plan is done and slip has left the robots off their targets).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use magswarm::pipeline::solve;
@@ -28,23 +29,37 @@ fn bench(c: &mut Criterion) {
             .join(format!("{name}.toml"));
         let problem = magswarm::load_problem(&file).expect("a library problem");
         let plan = solve(&problem, relaxed.as_ref()).plan.expect("a plan");
-        let measured: Vec<Point> = plan
-            .starts
-            .iter()
-            .map(|p| p + Point::new(0.3, -0.265))
-            .collect();
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                replan(
-                    &problem,
-                    &plan,
-                    black_box(&measured),
-                    plan.heading_deg,
-                    relaxed.as_ref(),
-                )
-                .expect("valid positions")
-            })
-        });
+        let heading_at_end = magswarm::UnitState::new(plan.heading_deg)
+            .after_schedule(&plan.schedule)
+            .heading_deg;
+        let moved =
+            |points: &[Point], by: Point| -> Vec<Point> { points.iter().map(|p| p + by).collect() };
+        let cases = [
+            (
+                "start",
+                moved(&plan.starts, Point::new(0.3, -0.265)),
+                plan.heading_deg,
+            ),
+            (
+                "correction",
+                moved(&plan.targets, Point::new(0.75, -0.66)),
+                heading_at_end,
+            ),
+        ];
+        for (case, measured, heading) in cases {
+            group.bench_function(format!("{case}/{name}"), |b| {
+                b.iter(|| {
+                    replan(
+                        &problem,
+                        &plan,
+                        black_box(&measured),
+                        heading,
+                        relaxed.as_ref(),
+                    )
+                    .expect("valid positions")
+                })
+            });
+        }
     }
     group.finish();
 }
