@@ -84,20 +84,20 @@ fn of(runs: &[Run], mode: Mode, f: impl Fn(&Run) -> f64) -> Vec<f64> {
 
 fn cell(values: &[f64]) -> String {
     match quantiles(values) {
-        Some((median, p95, _)) => format!("{median:.3} / {p95:.3}"),
+        Some((median, p95, max)) => format!("{median:.3} / {p95:.3} / {max:.3}"),
         None => "-".into(),
     }
 }
 
-/// The summary table: per problem, medians / 95th percentiles over the runs.
+/// The summary table: per problem, medians / 95th percentiles / maxima over the runs.
 pub fn summary(studies: &[Study<'_>]) -> String {
     let mut md = String::from(
         "# Slip Monte Carlo\n\nPer problem: the worst robot's final error (mm) of the open-loop plan and of the \
          closed loop, and the floor (the least worst-robot error any noiseless shared input could \
-         still reach from the closed loop's final true positions), each as median / 95th percentile \
+         still reach from the closed loop's final true positions), each as median / 95th percentile / maximum \
          over the runs; closed-loop success (worst robot within the threshold, and within 0.5 mm \
          of its floor), steps and re-plan times.\n\n\
-         | problem | runs | open error | closed error | closed floor | open floor | within | within floor + 0.5 | steps (plan; closed median / p95) | re-plans (median) | re-plan ms (median / p95) |\n\
+         | problem | runs | open error | closed error | closed floor | open floor | within | within floor + 0.5 | steps (plan; closed median / p95) | re-plans (median) | re-plan ms (median / p95 / max) |\n\
          |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for s in studies {
