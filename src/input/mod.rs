@@ -158,6 +158,30 @@ fn invalid(file: &Path, field: &str, reason: String) -> InputError {
     }
 }
 
+/// The rows of a CSV `file` with a header, each with its name for errors (`row K`, from 1):
+/// at most `cap` rows, each deserialized as `T`.
+fn csv_rows<T: serde::de::DeserializeOwned>(
+    file: &Path,
+    cap: usize,
+) -> Result<Vec<(String, T)>, InputError> {
+    let text = read(file)?;
+    let mut out = Vec::new();
+    for (k, row) in csv::Reader::from_reader(text.as_bytes())
+        .deserialize::<T>()
+        .enumerate()
+    {
+        let line = format!("row {}", k + 1);
+        if k >= cap {
+            return Err(invalid(file, &line, format!("more than {cap} rows")));
+        }
+        out.push((
+            line.clone(),
+            row.map_err(|e| invalid(file, &line, e.to_string()))?,
+        ));
+    }
+    Ok(out)
+}
+
 /// The file's text, refusing files larger than [`ranges::MAX_FILE_BYTES`] before reading them.
 fn read(file: &Path) -> Result<String, InputError> {
     use std::io::Read;

@@ -1,7 +1,7 @@
 //! A plan folder as `solve` writes it (`assignment.csv`, `schedule.csv`) and an experiment's
 //! tracking file (`t_s,robot,x_mm,y_mm`), as `magswarm calibrate` reads them.
 
-use super::{invalid, read, InputError, MAX_ROBOTS, MAX_STEPS};
+use super::{csv_rows as rows, invalid, InputError, MAX_ROBOTS, MAX_STEPS};
 use crate::geometry::Point;
 use crate::motion::{PivotEnd, Primitive, Schedule, TumbleSense};
 use std::path::Path;
@@ -39,28 +39,6 @@ struct ScheduleRow {
     heading_deg: f64,
     t_start_s: f64,
     t_end_s: f64,
-}
-
-fn rows<T: serde::de::DeserializeOwned>(
-    file: &Path,
-    cap: usize,
-) -> Result<Vec<(String, T)>, InputError> {
-    let text = read(file)?;
-    let mut out = Vec::new();
-    for (k, row) in csv::Reader::from_reader(text.as_bytes())
-        .deserialize::<T>()
-        .enumerate()
-    {
-        let line = format!("row {}", k + 1);
-        if k >= cap {
-            return Err(invalid(file, &line, format!("more than {cap} rows")));
-        }
-        out.push((
-            line.clone(),
-            row.map_err(|e| invalid(file, &line, e.to_string()))?,
-        ));
-    }
-    Ok(out)
 }
 
 fn finite(file: &Path, field: &str, v: f64) -> Result<f64, InputError> {

@@ -1,6 +1,6 @@
 //! Measured positions (`robot,x_mm,y_mm`, one row per robot), as `magswarm replan` reads them.
 
-use super::{invalid, read, InputError};
+use super::{csv_rows, invalid, InputError};
 use crate::geometry::Point;
 use std::path::Path;
 
@@ -14,19 +14,8 @@ struct Row {
 /// The positions in `file` of the robots `names`, in that order: every robot exactly once,
 /// no other, finite coordinates (at most [`super::MAX_ROBOTS`] rows are read).
 pub fn load_positions(file: &Path, names: &[String]) -> Result<Vec<Point>, InputError> {
-    let text = read(file)?;
     let mut found: Vec<Option<Point>> = vec![None; names.len()];
-    let mut reader = csv::Reader::from_reader(text.as_bytes());
-    for (k, row) in reader.deserialize::<Row>().enumerate() {
-        let line = format!("row {}", k + 1);
-        if k >= super::MAX_ROBOTS {
-            return Err(invalid(
-                file,
-                &line,
-                format!("more than {} rows", super::MAX_ROBOTS),
-            ));
-        }
-        let row = row.map_err(|e| invalid(file, &line, e.to_string()))?;
+    for (line, row) in csv_rows::<Row>(file, super::MAX_ROBOTS)? {
         let Some(i) = names.iter().position(|n| *n == row.robot) else {
             return Err(invalid(
                 file,

@@ -125,7 +125,8 @@ fn bounds(p: &Polygon) -> Box2 {
 /// cells follow the edge as a staircase.
 const SLANT_CUTS: usize = 7;
 /// Most grid lines per axis in [`free_boxes`] (the obstacles' vertices and slanted edges cut
-/// it; beyond this, the cuts of slanted edges are dropped).
+/// it): beyond this the cuts of slanted edges are dropped, and if the vertices alone pass it,
+/// no free box is found.
 pub const MAX_GRID_LINES: usize = 400;
 
 /// The maximal boxes of the workspace at least `clearance` from every obstacle.
@@ -175,11 +176,17 @@ pub fn free_boxes(ws: &Workspace, obstacles: &[Obstacle], clearance: f64) -> Vec
                 Point::new(xs[i] + e, ys[j + 1] - e),
             ])
         };
-        // The cell's interior misses the obstacle, and the cell keeps the clearance.
-        let (cell, inner) = (corners(0.0), corners(1e-9));
-        obstacles
-            .iter()
-            .all(|o| !inner.overlaps(&o.polygon) && cell.distance(&o.polygon) >= clearance - 1e-9)
+        // The cell keeps the clearance (which it cannot while it overlaps the obstacle); without
+        // one, its interior misses the obstacle.
+        if clearance > 1e-9 {
+            let cell = corners(0.0);
+            obstacles
+                .iter()
+                .all(|o| cell.distance(&o.polygon) >= clearance - 1e-9)
+        } else {
+            let inner = corners(1e-9);
+            obstacles.iter().all(|o| !inner.overlaps(&o.polygon))
+        }
     };
     let grid: Vec<Vec<bool>> = (0..nx)
         .map(|i| (0..ny).map(|j| free(i, j)).collect())

@@ -102,11 +102,7 @@ pub fn continuation(
     next.targets = Targets::Points(plan.targets.clone());
     next.assignment = Assignment::Fixed;
     next.final_place = None;
-    // Slip may have brought robots closer than the plan's minimum: keep what is left.
-    next.limits.min_distance_mm = next
-        .limits
-        .min_distance_mm
-        .min(closest(measured) * (1.0 - 1e-6));
+    next.limits = limits_from(problem.limits, measured);
     Ok(next)
 }
 
@@ -457,12 +453,10 @@ fn refit_rest(
         positions: measured.to_vec(),
         heading_deg,
     };
-    let mut limits = lim;
-    limits.min_distance_mm = lim.min_distance_mm.min(closest(measured) * (1.0 - 1e-6));
     let req = crate::verify::Requirements {
         workspace: problem.workspace,
         obstacles: &problem.obstacles,
-        limits,
+        limits: limits_from(lim, measured),
         error_tolerance_mm: f64::INFINITY,
         start_region: None,
         formation_centre: None,
@@ -470,6 +464,15 @@ fn refit_rest(
     let (v, _) =
         crate::verify::verify(&plan.robots, &start, &plan.targets, &schedule, &req).ok()?;
     v.passed().then_some(schedule)
+}
+
+/// `limits` for going on from `measured` positions: slip may have brought robots closer than
+/// the minimum distance, so they keep what is left of it.
+fn limits_from(limits: crate::problem::Limits, measured: &[Point]) -> crate::problem::Limits {
+    crate::problem::Limits {
+        min_distance_mm: limits.min_distance_mm.min(closest(measured) * (1.0 - 1e-6)),
+        ..limits
+    }
 }
 
 /// The smallest distance between two of `points` (infinite for fewer than two).
