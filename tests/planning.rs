@@ -506,3 +506,43 @@ fn designed_starts_take_whole_tumble_legs_in_one_run() {
         assert!(r.steps() <= 16, "{name}: {} steps", r.steps());
     }
 }
+
+#[test]
+fn relaxed_takes_choices_in_bound_order_while_its_gap_stays_open() {
+    // Designed six-robot instance 3 of the comparison run: relaxed's rounding and swaps ended
+    // at 20.6 continuous steps (26 s in whole steps) where exact's choice needs 9.8 (6 s);
+    // the other choices, taken in the order of their bound programs, find it.
+    use magswarm::generate::{generate, InstanceKind};
+    use magswarm::plan::{instance::Instance, Planner};
+    let problem = generate(InstanceKind::Designed, 6, 3).unwrap();
+    let inst = Instance::new(&problem);
+    let relaxed = plan::relaxed::Relaxed::default().plan(&inst).unwrap();
+    let exact = plan::exact::Exact::default().plan(&inst).unwrap();
+    let (r, e) = (relaxed.continuous.time_steps, exact.continuous.time_steps);
+    assert!(r <= e * (1.0 + 1e-6) + 1e-9, "relaxed {r} vs exact {e}");
+    // Without that check relaxed keeps its far choice.
+    let without = plan::relaxed::Relaxed {
+        best_first_up_to: 0,
+        ..Default::default()
+    };
+    let far = without.plan(&inst).unwrap().continuous.time_steps;
+    assert!(far > 1.5 * e, "without the check {far} vs {e}");
+}
+
+#[test]
+fn relaxed_takes_choices_in_bound_order_when_every_rounding_fails() {
+    // Designed three-robot instance 22 of the comparison run: every rounded choice broke the
+    // robots' distances; the first feasible choice in bound order is a plan.
+    use magswarm::generate::{generate, InstanceKind};
+    use magswarm::plan::{instance::Instance, Planner};
+    let inst = Instance::new(&generate(InstanceKind::Designed, 3, 22).unwrap());
+    let without = plan::relaxed::Relaxed {
+        best_first_up_to: 0,
+        ..Default::default()
+    };
+    assert!(without.plan(&inst).is_err());
+    let relaxed = plan::relaxed::Relaxed::default().plan(&inst).unwrap();
+    let exact = plan::exact::Exact::default().plan(&inst).unwrap();
+    let (r, e) = (relaxed.continuous.time_steps, exact.continuous.time_steps);
+    assert!(r <= e * 1.05 + 1e-9, "relaxed {r} vs exact {e}");
+}

@@ -181,37 +181,9 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
     // the best `keep + 1` times; the same values then serve the duration bound. They are
     // solved lazily: a choice's closed-form floor below them says when it may come next.
     let prunable = bound == 0.0 && continuous::first_round_relaxes(inst);
-    let mut relaxed = prunable.then(|| bound::RelaxedValues::new(inst, &eligible, 0.0));
-    // Unsolved first (nothing is known), infeasible last.
-    let key = |v: &Result<(f64, f64), bound::BoundFailure>| match v {
-        Ok((v, _)) => *v,
-        Err(bound::BoundFailure::Infeasible) => f64::INFINITY,
-        Err(_) => f64::NEG_INFINITY,
-    };
-    // Choices in the order of their bounds (all of them, in list order, without bounds):
-    // solved ones wait in `ready`, sorted; a choice is taken once no unsolved one's floor is
-    // below its bound.
-    let batch = 2 * rayon::current_num_threads().max(1);
-    let mut ready: std::collections::VecDeque<usize> = match &relaxed {
-        Some(_) => Default::default(),
-        None => (0..eligible.len()).collect(),
-    };
+    let mut order = BoundOrder::new(inst, &eligible, prunable);
     let surcharge = 1.0 + continuous::OPTIONAL_SURCHARGE;
-    loop {
-        if let Some(values) = relaxed.as_mut() {
-            let next = ready.front().and_then(|&j| values.get(j)).map(key);
-            if let Some(f) = values.next_floor() {
-                if next.is_none_or(|v| f <= v) {
-                    ready.extend(values.solve_below(inst, &eligible, next.unwrap_or(f), batch));
-                    ready.make_contiguous().sort_by(|&a, &b| {
-                        let (ka, kb) = (key(values.get(a).unwrap()), key(values.get(b).unwrap()));
-                        ka.total_cmp(&kb).then(a.cmp(&b))
-                    });
-                    continue;
-                }
-            }
-        }
-        let Some(j) = ready.pop_front() else { break };
+    while let Some((j, relaxed_value)) = order.next(inst) {
         let c = eligible[j];
         let Some((e, state)) = &errors[eligible_idx[j]] else {
             continue;
@@ -219,11 +191,6 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
         if *e > bound + tolerance {
             continue;
         }
-        let relaxed_value = relaxed
-            .as_ref()
-            .and_then(|v| v.get(j))
-            .and_then(|v| v.as_ref().ok())
-            .map(|&(v, _)| v);
         if relaxed_value
             .is_some_and(|v| kept.len() > keep && v - 1e-6 > kept[keep] * surcharge + 1e-9)
         {
@@ -277,7 +244,7 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
     ranked.truncate(keep);
     let cut = cut || inst.out_of_time();
     let step_bound = if !cut {
-        bound::least_step_bound(inst, &eligible, sol.error_sq, relaxed)
+        bound::least_step_bound(inst, &eligible, sol.error_sq, order.into_values())
             .ok()
             .flatten()
     } else {
@@ -292,6 +259,87 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
         error_bound: (errors_convex && !cut && solver_trouble.is_none()).then_some(bound),
         step_bound,
     })
+}
+
+/// Choices in the order of their bound programs' values ([`bound::RelaxedValues`]), solved
+/// lazily: a choice is handed out once no unsolved one's closed-form floor is below its
+/// value. Unsolvable programs come first (nothing is known), infeasible ones last; without
+/// bounds (`prunable` false) the choices come in list order.
+pub(crate) struct BoundOrder<'a> {
+    choices: &'a [&'a Choice],
+    values: Option<bound::RelaxedValues>,
+    /// Solved choices waiting, by value.
+    ready: std::collections::VecDeque<usize>,
+    batch: usize,
+    solved: usize,
+}
+
+impl<'a> BoundOrder<'a> {
+    pub(crate) fn new(inst: &Instance, choices: &'a [&'a Choice], prunable: bool) -> Self {
+        let values = prunable.then(|| bound::RelaxedValues::new(inst, choices, 0.0));
+        BoundOrder {
+            choices,
+            ready: match &values {
+                Some(_) => Default::default(),
+                None => (0..choices.len()).collect(),
+            },
+            values,
+            batch: 2 * rayon::current_num_threads().max(1),
+            solved: 0,
+        }
+    }
+
+    fn key(v: &Result<(f64, f64), bound::BoundFailure>) -> f64 {
+        match v {
+            Ok((v, _)) => *v,
+            Err(bound::BoundFailure::Infeasible) => f64::INFINITY,
+            Err(_) => f64::NEG_INFINITY,
+        }
+    }
+
+    /// The next choice and its bound value (steps), if it has one.
+    pub(crate) fn next(&mut self, inst: &Instance) -> Option<(usize, Option<f64>)> {
+        if let Some(values) = self.values.as_mut() {
+            loop {
+                let next = self
+                    .ready
+                    .front()
+                    .and_then(|&j| values.get(j))
+                    .map(Self::key);
+                let Some(f) = values.next_floor().filter(|&f| next.is_none_or(|v| f <= v)) else {
+                    break;
+                };
+                let solved = values.solve_below(inst, self.choices, next.unwrap_or(f), self.batch);
+                self.solved += solved.len();
+                self.ready.extend(solved);
+                self.ready.make_contiguous().sort_by(|&a, &b| {
+                    let (ka, kb) = (
+                        Self::key(values.get(a).expect("solved")),
+                        Self::key(values.get(b).expect("solved")),
+                    );
+                    ka.total_cmp(&kb).then(a.cmp(&b))
+                });
+            }
+        }
+        let j = self.ready.pop_front()?;
+        let value = self
+            .values
+            .as_ref()
+            .and_then(|v| v.get(j))
+            .and_then(|v| v.as_ref().ok())
+            .map(|&(v, _)| v);
+        Some((j, value))
+    }
+
+    /// Bound programs solved so far.
+    pub(crate) fn solved(&self) -> usize {
+        self.solved
+    }
+
+    /// The values solved so far (for the duration bound).
+    pub(crate) fn into_values(self) -> Option<bound::RelaxedValues> {
+        self.values
+    }
 }
 
 impl Planner for Exact {

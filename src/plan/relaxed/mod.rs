@@ -9,7 +9,11 @@
 //! feasible in the sector holding its A (and m), so the least objective over the sectors is a
 //! lower bound over all choices. The best sectors' weights are rounded (Hungarian method),
 //! the continuous part is re-solved for the rounded choice (the repair), and pairwise swaps
-//! improve it while they help.
+//! improve it while they help. For small swarms whose exact plan is still above the
+//! relaxation's bound (or when every rounding fails), the choices are then taken as `exact`
+//! takes them, in the order of their own bound programs, until those pass the plan or a
+//! budget of solves is spent: the rounding's weights can point far from the best choice when
+//! the robots' distances decide it (the relaxation does not see them).
 
 mod relaxation;
 mod search;
@@ -53,6 +57,17 @@ pub struct Relaxed {
     /// committed comparison run, shortened one of the 50 plans (designed-n100-s5: 10 -> 8
     /// steps) and made three given-start plans that verify where the planner's own did not.
     pub variants_up_to: usize,
+    /// Largest swarm whose exact plan, when it is still more than `gap_tolerance` above the
+    /// relaxation's bound after the search, is checked against the other choices in the
+    /// order of their own bound programs (as `exact` takes them) until their bounds pass it.
+    /// Default 6.
+    pub best_first_up_to: usize,
+    /// Most choices that check lists (the first of `exact`'s list). Default 20,000.
+    pub best_first_choices: usize,
+    /// Most bound programs that check solves. Default 1,000.
+    pub best_first_bounds: usize,
+    /// Most continuous solves that check makes. Default 40.
+    pub best_first_solves: usize,
 }
 
 impl Default for Relaxed {
@@ -68,6 +83,10 @@ impl Default for Relaxed {
             reassign_rounds: 8,
             runners_up: 3,
             variants_up_to: 100,
+            best_first_up_to: 6,
+            best_first_choices: 20_000,
+            best_first_bounds: 1_000,
+            best_first_solves: 40,
         }
     }
 }
@@ -140,6 +159,48 @@ fn same_kind(robot: &Robot, prototype: &Robot) -> bool {
     robot.pivot_separations == prototype.pivot_separations
         && robot.tumble_length == prototype.tumble_length
         && robot.footprint == prototype.footprint
+}
+
+impl Relaxed {
+    /// A better exact choice than `incumbent`'s (any feasible one without it) among all
+    /// choices, taken in the order of their bound programs until those pass the incumbent or
+    /// the budget is spent.
+    fn best_first(
+        &self,
+        inst: &Instance,
+        incumbent: Option<&Continuous>,
+    ) -> Option<(Choice, Continuous)> {
+        if !continuous::first_round_relaxes(inst) {
+            return None;
+        }
+        let (all, _) = super::exact::all_choices(inst, self.best_first_choices);
+        let refs: Vec<&Choice> = all.iter().collect();
+        let mut order = super::exact::BoundOrder::new(inst, &refs, true);
+        let surcharge = 1.0 + continuous::OPTIONAL_SURCHARGE;
+        let mut best: Option<(Choice, Continuous)> = None;
+        let mut solves = 0;
+        while let Some((j, value)) = order.next(inst) {
+            let to_beat = best.as_ref().map(|b| &b.1).or(incumbent);
+            let passed =
+                |t: &Continuous| value.is_some_and(|v| v - 1e-6 > t.time_steps * surcharge + 1e-9);
+            if to_beat.is_some_and(passed)
+                || solves >= self.best_first_solves
+                || order.solved() > self.best_first_bounds
+                || inst.out_of_time()
+            {
+                break;
+            }
+            solves += 1;
+            let found = match to_beat {
+                Some(t) => evaluate_against(inst, refs[j], t).filter(|s| better(s, t)),
+                None => evaluate(inst, refs[j]),
+            };
+            if let Some(s) = found {
+                best = Some((refs[j].clone(), s));
+            }
+        }
+        best
+    }
 }
 
 impl Planner for Relaxed {
@@ -255,6 +316,9 @@ impl Planner for Relaxed {
                 }
             }
         }
+        if best.is_none() && n <= self.best_first_up_to && time_left() {
+            best = self.best_first(inst, None);
+        }
         let Some((mut choice, mut sol)) = best else {
             let why = failure(inst, &round(inst, &relaxations[0]));
             // A heuristic's failure proves nothing: reported as failed, not infeasible.
@@ -293,6 +357,12 @@ impl Planner for Relaxed {
             }
         }
         let exact = sol.error_sq == 0.0;
+        if exact && n <= self.best_first_up_to && !closes_gap(&Some((choice.clone(), sol.clone())))
+        {
+            if let Some(found) = self.best_first(inst, Some(&sol)) {
+                (choice, sol) = found;
+            }
+        }
         // The relaxation covers every choice: its least time (w |A| + |B|, in steps) rounded
         // up bounds the primitives of every exact plan; its least error bounds every plan's.
         let bounds_hold = equal_tumbles && stop == Stop::Complete;
