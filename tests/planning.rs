@@ -508,6 +508,20 @@ fn designed_starts_take_whole_tumble_legs_in_one_run() {
 }
 
 #[test]
+fn a_whole_tumble_leg_may_turn_off_its_line_where_the_line_pins_its_length() {
+    // pentagon: the continuous optimum tumbles 5.86 units straight up, and no longer leg fits
+    // along that line; 6 tumbles turned off it (reaching as far up) fit, the starts move
+    // sideways, and the tumbles are one run: 8 pivot steps, a turn and 6 tumbles.
+    for name in ["exact", "relaxed"] {
+        let r = solve("pentagon.toml", name);
+        check_solved(&r, "pentagon.toml");
+        let (pivots, tumbles, turns) = r.counts();
+        assert!(tumbles == 6 && turns <= 1, "{name}: {tumbles} tumbles, {turns} turns");
+        assert!(pivots + tumbles + turns <= 15, "{name}: {} steps", r.steps());
+    }
+}
+
+#[test]
 fn relaxed_takes_choices_in_bound_order_while_its_gap_stays_open() {
     // Designed six-robot instance 3 of the comparison run: relaxed's rounding and swaps ended
     // at 20.6 continuous steps (26 s in whole steps) where exact's choice needs 9.8 (6 s);

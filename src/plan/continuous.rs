@@ -823,14 +823,33 @@ fn finish(inst: &Instance, choice: &Choice, out: &mut Continuous, error_sq: f64,
     }
 }
 
+/// Largest swarm whose whole-step variants include tumble legs turned off their line.
+const TILTED_UP_TO: usize = 12;
+/// The turns of those legs, either way.
+const TILTS: [Tilt; 3] = [Tilt::KeepReach, Tilt::By(18.0), Tilt::By(25.0)];
+
+/// One rule of [`whole_step_variants`]: the legs, the first walk's side, whether tumble legs
+/// are aimed, how their lengths are rounded, and how far (and to which side) they are turned.
+type VariantRule<'a> = (&'a [Leg], f64, bool, Option<bool>, Option<(Tilt, f64)>);
+
+/// How far a whole tumble leg is turned off its line.
+#[derive(Debug, Clone, Copy)]
+enum Tilt {
+    /// So that it reaches as far along its line as the fractional leg did.
+    KeepReach,
+    /// By this many degrees.
+    By(f64),
+}
+
 /// `sol` again with its tumble legs made whole, the other legs and the pose re-solved for the
 /// least time within `sol`'s error. A tumble leg of whole length along a heading the schedule
 /// already has is one run of tumbles without a turn; one of fractional length needs two runs
 /// and a change of heading between them. Variants: each leg along its own direction, or
 /// aimed (along the heading the walk before it leaves, or the initial heading before any
 /// walk), with its length rounded up or to the nearest whole; the first walk along its own
-/// direction or aimed across the initial heading; and all the tumbling moved before the walks.
-/// The variants that solve, without repeats.
+/// direction or aimed across the initial heading; and all the tumbling moved before the walks;
+/// for small swarms also fractional tumble legs rounded up and turned off their line. The
+/// variants that solve, without repeats.
 pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -> Vec<Continuous> {
     // Shorter than this, a leg is solver noise and made empty.
     const NOISE: f64 = 1e-4;
@@ -874,21 +893,32 @@ pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -
     // The first walk: along its own direction (0), or half a sweep to one side (+1, -1) of
     // the initial heading's normal; tumble legs along their own directions or aimed; their
     // lengths rounded up (Some(true)), to the nearest (Some(false)), or kept (None).
-    let mut rules: Vec<(&[Leg], f64, bool, Option<bool>)> = Vec::new();
+    // The last: tumble legs of their length rounded up, turned by `tilt` degrees (small
+    // swarms only): where a bound on the leg's own line pins its length, a whole one off that
+    // line may still fit.
+    let mut rules: Vec<VariantRule> = Vec::new();
     for side in [0.0, 1.0, -1.0] {
         for aimed in [false, true] {
             for up in [true, false] {
-                rules.push((&sol.legs, side, aimed, Some(up)));
+                rules.push((&sol.legs, side, aimed, Some(up), None));
             }
         }
     }
-    rules.push((&first, 0.0, false, None));
+    rules.push((&first, 0.0, false, None, None));
     for aimed in [false, true] {
         for up in [true, false] {
-            rules.push((&first, 0.0, aimed, Some(up)));
+            rules.push((&first, 0.0, aimed, Some(up), None));
         }
     }
-    for (legs, walk_side, aimed, whole) in rules {
+    if inst.n() <= TILTED_UP_TO {
+        for tilt in TILTS {
+            for side in [1.0, -1.0] {
+                rules.push((&sol.legs, 0.0, false, Some(true), Some((tilt, side))));
+                rules.push((&first, 0.0, false, Some(true), Some((tilt, side))));
+            }
+        }
+    }
+    for (legs, walk_side, aimed, whole, tilt) in rules {
         let mut fixed = Vec::new();
         let mut before: Option<Point> = None; // the last walk leg that moves
         for (k, leg) in legs.iter().enumerate() {
@@ -915,6 +945,20 @@ pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -
                 continue;
             }
             let along = leg.d / len;
+            if let Some((tilt, side)) = tilt {
+                if len.fract() <= NOISE || len.fract() >= 1.0 - NOISE {
+                    // A whole leg already: nothing to turn.
+                    fixed.clear();
+                    break;
+                }
+                let turn = match tilt {
+                    Tilt::KeepReach => (len / len.ceil()).acos().to_degrees(),
+                    Tilt::By(deg) => deg,
+                };
+                let dir = crate::sim::rotate(along, side * turn);
+                fixed.push((k, LegRule::Fixed(dir * len.ceil())));
+                continue;
+            }
             let dir = if aimed {
                 let lines = match before {
                     Some(walk) => walk_end(walk).to_vec(),
@@ -931,6 +975,9 @@ pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -
                 None => reach,
             };
             fixed.push((k, LegRule::Fixed(dir * length)));
+        }
+        if fixed.is_empty() {
+            continue;
         }
         let same = |a: &Vec<(usize, LegRule)>| a == &fixed;
         let unchanged = fixed.iter().all(|&(k, rule)| match rule {
