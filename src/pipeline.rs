@@ -54,6 +54,9 @@ pub struct Report {
     pub notes: Vec<String>,
     /// Planning time (discrete and continuous choices, paths, steps), ms.
     pub solve_ms: f64,
+    /// The plan left the workspace or an obstacle's clearance in verification, or the step
+    /// synthesis found no split of a leg that would not (then the status is failed).
+    pub strayed: bool,
 }
 
 impl Report {
@@ -80,17 +83,23 @@ impl Report {
             optimal: false,
             notes: Vec::new(),
             solve_ms,
+            strayed: false,
         }
     }
 
     /// The report of a planner (or of the step synthesis) that made no plan.
     fn failed(problem: &str, planner: &str, e: PlanError, solve_ms: f64) -> Report {
+        let strayed = matches!(e, PlanError::Strayed(_));
         let (status, why) = match e {
             PlanError::Infeasible(why) => (Status::Infeasible, why),
             PlanError::Failed(why) => (Status::Failed, why),
             PlanError::TooLarge(why) => (Status::TooLarge, why),
+            PlanError::Strayed(why) => (Status::Failed, why),
         };
-        Report::without_plan(problem, planner, status, why, solve_ms)
+        Report {
+            strayed,
+            ..Report::without_plan(problem, planner, status, why, solve_ms)
+        }
     }
 
     /// (pivot steps, tumbles, turns).
@@ -128,13 +137,9 @@ pub fn solve_within(problem: &Problem, planner: &dyn Planner, deadline: Option<I
         );
     }
     let first = solve_with_room(problem, planner, (0.0, 0), deadline);
-    // Repair: a plan whose split tumbles strayed out of the workspace is planned again with
-    // room for them at every tumble leg.
-    let strayed = first.status == Status::FailedVerification
-        && first.verification.as_ref().is_some_and(|v| {
-            v.broke(verify::ViolationKind::Workspace) || v.broke(verify::ViolationKind::Obstacle)
-        });
-    if !strayed {
+    // Repair: a plan whose split tumbles strayed out of the workspace (or would have) is
+    // planned again with room for them at every tumble leg.
+    if !first.strayed {
         return first;
     }
     let mut spent = first.solve_ms;
@@ -526,6 +531,8 @@ fn whole_steps(
         };
         (Status::Approximate, Some(why))
     };
+    let strayed = verification.broke(verify::ViolationKind::Workspace)
+        || verification.broke(verify::ViolationKind::Obstacle);
     let n = plan.robots.len() as f64;
     let rms = (cand.continuous.error_sq / n).sqrt();
     let duration = plan.schedule.duration_s();
@@ -564,5 +571,6 @@ fn whole_steps(
         optimal: duration_met && error_met,
         notes,
         solve_ms,
+        strayed,
     }
 }

@@ -69,6 +69,9 @@ pub enum PlanError {
     Failed(String),
     /// The problem is larger than this planner takes (the reason gives its size and limit).
     TooLarge(String),
+    /// The step synthesis found no split of a leg that keeps the robots inside and apart
+    /// (reported as failed; the pipeline first plans again with room for the splits).
+    Strayed(String),
 }
 
 impl From<continuous::ContinuousFailure> for PlanError {

@@ -67,6 +67,9 @@ pub enum SynthesisError {
     TooManySteps(String),
     /// No sequence of primitives within the limits makes the motion.
     NoSequence(String),
+    /// No split of a leg over two headings keeps every robot inside the workspace (its leg's
+    /// region) and every pair apart: the plan would fail verification.
+    Strayed(String),
 }
 
 impl From<SynthesisError> for super::PlanError {
@@ -74,6 +77,7 @@ impl From<SynthesisError> for super::PlanError {
         match e {
             SynthesisError::TooManySteps(why) => super::PlanError::TooLarge(why),
             SynthesisError::NoSequence(why) => super::PlanError::Failed(why),
+            SynthesisError::Strayed(why) => super::PlanError::Strayed(why),
         }
     }
 }
@@ -324,10 +328,32 @@ impl<'a> Builder<'a> {
         None
     }
 
-    /// Both mirror solutions failed: the first, as two runs (verification will judge).
-    fn plain_split(d: Point, m1: usize, m2: usize, unit: f64) -> Vec<(Point, usize)> {
-        let (u1, u2) = Self::split_options(d, m1 as f64 * unit, m2 as f64 * unit)[0];
-        vec![(u1, m1), (u2, m2)]
+    /// Every split of a leg of `len` units (`what`) failed [`Self::run_ok`]: inside a leg's
+    /// free region (boxes that understate the free space), the first split of `m1` and `m2`
+    /// moves of `unit`, for verification to judge; in the open workspace, which the check
+    /// models exactly, an error.
+    fn fallback_split(
+        &self,
+        d: Point,
+        (m1, m2): (usize, usize),
+        unit: f64,
+        what: &str,
+        steps: String,
+    ) -> Result<Vec<(Point, usize)>, SynthesisError> {
+        if self.region.is_some() {
+            let (u1, u2) = Self::split_options(d, m1 as f64 * unit, m2 as f64 * unit)[0];
+            return Ok(vec![(u1, m1), (u2, m2)]);
+        }
+        let len = d.norm();
+        let d = self.inst.limits.min_distance_mm;
+        let apart = if d > 0.0 {
+            format!(" and every pair {d} mm apart")
+        } else {
+            String::new()
+        };
+        Err(SynthesisError::Strayed(format!(
+            "no split of a {what} of {len:.3} units over {steps} keeps every robot inside the workspace{apart}"
+        )))
     }
 
     /// Pivot walk(s) adding `d` to A exactly; a `skippable` leg shorter than 1e-6 is left to a
@@ -372,7 +398,10 @@ impl<'a> Builder<'a> {
             |from, to| self.run_ok((a0 + from, b0), (a0 + to, b0)),
             (self.split == SplitOrder::LeastTurn).then_some(&walk_turn as &dyn Fn(Point) -> f64),
         )
-        .unwrap_or_else(|| Self::plain_split(d, m1, m2, c));
+        .map_or_else(
+            || self.fallback_split(d, (m1, m2), c, "pivot leg", format!("{total} pivot steps")),
+            Ok,
+        )?;
         for (u, k) in runs {
             self.walk(u, theta, k)?;
         }
@@ -416,7 +445,6 @@ impl<'a> Builder<'a> {
                     .then_some(&tumble_turn as &dyn Fn(Point) -> f64),
             )
         });
-        let (m1, m2) = (least.div_ceil(2), least / 2);
         let runs = match split {
             Some(runs) => runs,
             // Overshoot when the region allows: through a channel that takes the robots deeper
@@ -430,7 +458,12 @@ impl<'a> Builder<'a> {
                 };
                 vec![(d / len, k as usize)]
             }
-            None => Self::plain_split(d, m1, m2, 1.0),
+            None => {
+                let most = least + self.inst.extra_split_tumbles;
+                let halves = (least.div_ceil(2), least / 2);
+                let steps = format!("{least} to {most} tumbles");
+                self.fallback_split(d, halves, 1.0, "tumble leg", steps)?
+            }
         };
         for (u, k) in runs {
             self.tumble_group(u, k)?;
@@ -473,4 +506,52 @@ pub fn turn_gadget_pieces(delta: f64, lo: f64, hi: f64) -> Option<Vec<f64>> {
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn instance() -> Instance {
+        let toml = r#"
+format = 1
+[swarm]
+design = "secondary"
+[[swarm.robot]]
+name = "small"
+pivot_separation_mm = 3
+start_mm = [0, 0]
+[[swarm.robot]]
+name = "large"
+pivot_separation_mm = 9
+start_mm = [20, 0]
+[targets]
+points_mm = [[0, 10], [20, 10]]
+"#;
+        let path = std::path::Path::new("split.toml");
+        Instance::new(&crate::input::parse_problem(path, toml).unwrap())
+    }
+
+    #[test]
+    fn a_split_tumble_leg_that_leaves_the_workspace_is_refused_not_handed_on() {
+        // A tumble leg of 1.2 units along x: two tumbles of 10 mm, 53 degrees to either side,
+        // stray 8 mm across it. With robots 2 mm from the top and the bottom wall, neither
+        // side has the room.
+        let inst = instance();
+        let (seps, tumbles) = ([3.0, 9.0], [10.0, 10.0]);
+        let margins = vec![1.5; 2];
+        let d = Point::new(1.2, 0.0);
+        let near_walls = [Point::new(-20.0, 56.5), Point::new(0.0, -56.5)];
+        let mut b = Builder::new(&inst, &seps, &tumbles, &near_walls, margins.clone());
+        match b.tumble_leg(d, false, false) {
+            Err(SynthesisError::Strayed(why)) => assert!(why.contains("1.200 units"), "{why}"),
+            other => panic!("expected a refusal, got {other:?}"),
+        }
+        // With room on one side the split is made, and it reaches d exactly.
+        let roomy = [Point::new(-20.0, 40.0), Point::new(0.0, -56.5)];
+        let mut b = Builder::new(&inst, &seps, &tumbles, &roomy, margins);
+        b.tumble_leg(d, false, false).unwrap();
+        assert!((b.b - d).norm() < 1e-9);
+        assert_eq!(b.schedule.counts().1, 2);
+    }
 }
