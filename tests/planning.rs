@@ -516,8 +516,15 @@ fn a_whole_tumble_leg_may_turn_off_its_line_where_the_line_pins_its_length() {
         let r = solve("pentagon.toml", name);
         check_solved(&r, "pentagon.toml");
         let (pivots, tumbles, turns) = r.counts();
-        assert!(tumbles == 6 && turns <= 1, "{name}: {tumbles} tumbles, {turns} turns");
-        assert!(pivots + tumbles + turns <= 15, "{name}: {} steps", r.steps());
+        assert!(
+            tumbles == 6 && turns <= 1,
+            "{name}: {tumbles} tumbles, {turns} turns"
+        );
+        assert!(
+            pivots + tumbles + turns <= 15,
+            "{name}: {} steps",
+            r.steps()
+        );
     }
 }
 

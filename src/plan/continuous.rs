@@ -825,21 +825,11 @@ fn finish(inst: &Instance, choice: &Choice, out: &mut Continuous, error_sq: f64,
 
 /// Largest swarm whose whole-step variants include tumble legs turned off their line.
 const TILTED_UP_TO: usize = 12;
-/// The turns of those legs, either way.
-const TILTS: [Tilt; 3] = [Tilt::KeepReach, Tilt::By(18.0), Tilt::By(25.0)];
 
 /// One rule of [`whole_step_variants`]: the legs, the first walk's side, whether tumble legs
-/// are aimed, how their lengths are rounded, and how far (and to which side) they are turned.
-type VariantRule<'a> = (&'a [Leg], f64, bool, Option<bool>, Option<(Tilt, f64)>);
-
-/// How far a whole tumble leg is turned off its line.
-#[derive(Debug, Clone, Copy)]
-enum Tilt {
-    /// So that it reaches as far along its line as the fractional leg did.
-    KeepReach,
-    /// By this many degrees.
-    By(f64),
-}
+/// are aimed, how their lengths are rounded, and to which side (+1, -1) they are turned off
+/// their line, if they are.
+type VariantRule<'a> = (&'a [Leg], f64, bool, Option<bool>, Option<f64>);
 
 /// `sol` again with its tumble legs made whole, the other legs and the pose re-solved for the
 /// least time within `sol`'s error. A tumble leg of whole length along a heading the schedule
@@ -848,8 +838,8 @@ enum Tilt {
 /// aimed (along the heading the walk before it leaves, or the initial heading before any
 /// walk), with its length rounded up or to the nearest whole; the first walk along its own
 /// direction or aimed across the initial heading; and all the tumbling moved before the walks;
-/// for small swarms also fractional tumble legs rounded up and turned off their line. The
-/// variants that solve, without repeats.
+/// for small swarms also fractional tumble legs rounded up and turned off their line (where
+/// rounded up along it they fail). The variants that solve, without repeats.
 pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -> Vec<Continuous> {
     // Shorter than this, a leg is solver noise and made empty.
     const NOISE: f64 = 1e-4;
@@ -880,7 +870,6 @@ pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -
             .max_by(|a, b| a.dot(&along).total_cmp(&b.dot(&along)))
             .expect("a heading")
     };
-    let mut plans: Vec<Vec<(usize, LegRule)>> = Vec::new();
     // The solution's legs, and all its tumbling moved before the walks (from the initial
     // heading, whose line it may take without a turn).
     let mut first = sol.legs.clone();
@@ -893,9 +882,9 @@ pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -
     // The first walk: along its own direction (0), or half a sweep to one side (+1, -1) of
     // the initial heading's normal; tumble legs along their own directions or aimed; their
     // lengths rounded up (Some(true)), to the nearest (Some(false)), or kept (None).
-    // The last: tumble legs of their length rounded up, turned by `tilt` degrees (small
-    // swarms only): where a bound on the leg's own line pins its length, a whole one off that
-    // line may still fit.
+    // The last (small swarms only): where a limit on a tumble leg's own line pins its length,
+    // so that rounded up along that line it fails, rounded up and turned off the line by as
+    // much as keeps its reach along it, either way.
     let mut rules: Vec<VariantRule> = Vec::new();
     for side in [0.0, 1.0, -1.0] {
         for aimed in [false, true] {
@@ -911,15 +900,17 @@ pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -
         }
     }
     if inst.n() <= TILTED_UP_TO {
-        for tilt in TILTS {
-            for side in [1.0, -1.0] {
-                rules.push((&sol.legs, 0.0, false, Some(true), Some((tilt, side))));
-                rules.push((&first, 0.0, false, Some(true), Some((tilt, side))));
-            }
+        for side in [1.0, -1.0] {
+            rules.push((&sol.legs, 0.0, false, Some(true), Some(side)));
+            rules.push((&first, 0.0, false, Some(true), Some(side)));
         }
     }
+    // Each variant's legs, and for a turned one those of the variant that must have failed.
+    type Fixings = Vec<(usize, LegRule)>;
+    let mut plans: Vec<(Fixings, Option<Fixings>)> = Vec::new();
     for (legs, walk_side, aimed, whole, tilt) in rules {
         let mut fixed = Vec::new();
+        let mut along_line = Vec::new();
         let mut before: Option<Point> = None; // the last walk leg that moves
         for (k, leg) in legs.iter().enumerate() {
             let len = leg.d.norm();
@@ -945,18 +936,16 @@ pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -
                 continue;
             }
             let along = leg.d / len;
-            if let Some((tilt, side)) = tilt {
+            if let Some(side) = tilt {
                 if len.fract() <= NOISE || len.fract() >= 1.0 - NOISE {
                     // A whole leg already: nothing to turn.
                     fixed.clear();
                     break;
                 }
-                let turn = match tilt {
-                    Tilt::KeepReach => (len / len.ceil()).acos().to_degrees(),
-                    Tilt::By(deg) => deg,
-                };
+                let turn = (len / len.ceil()).acos().to_degrees();
                 let dir = crate::sim::rotate(along, side * turn);
                 fixed.push((k, LegRule::Fixed(dir * len.ceil())));
+                along_line.push((k, LegRule::Fixed(along * len.ceil())));
                 continue;
             }
             let dir = if aimed {
@@ -979,19 +968,35 @@ pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -
         if fixed.is_empty() {
             continue;
         }
-        let same = |a: &Vec<(usize, LegRule)>| a == &fixed;
+        // The walk and empty legs are the same in the variant along the line.
+        if tilt.is_some() {
+            let mut base: Fixings = fixed.clone();
+            for &(k, rule) in &along_line {
+                if let Some(slot) = base.iter_mut().find(|(j, _)| *j == k) {
+                    slot.1 = rule;
+                }
+            }
+            along_line = base;
+        }
+        let same = |a: &(Fixings, Option<Fixings>)| a.0 == fixed;
         let unchanged = fixed.iter().all(|&(k, rule)| match rule {
             LegRule::Fixed(d) => (sol.legs[k].d - d).norm() <= 1e-9,
             LegRule::Along(_) => false,
         });
         if !unchanged && !plans.iter().any(same) {
-            plans.push(fixed);
+            plans.push((fixed, tilt.map(|_| along_line)));
         }
     }
-    plans
-        .iter()
-        .filter_map(|fixed| solve_with_fixed_legs(inst, choice, sol.error_sq, fixed))
-        .collect()
+    let mut solved: Vec<(Fixings, Option<Continuous>)> = Vec::with_capacity(plans.len());
+    for (fixed, needs_failed) in plans {
+        let base_solved =
+            needs_failed.is_some_and(|base| solved.iter().any(|(f, s)| *f == base && s.is_some()));
+        if !base_solved {
+            let found = solve_with_fixed_legs(inst, choice, sol.error_sq, &fixed);
+            solved.push((fixed, found));
+        }
+    }
+    solved.into_iter().filter_map(|(_, s)| s).collect()
 }
 
 /// The least-time solution with the legs `fixed` (leg, d) within squared error `error_sq`;
