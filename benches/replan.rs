@@ -2,8 +2,10 @@
 //! (`robustness::replan`: the continuation problem, planned by `relaxed`, in whole steps and
 //! verified), for the library's two-robot problem and its designed-start patterns:
 //! `replan/start/NAME` from the plan's starts moved by a fixed 0.4 mm (the whole plan again),
-//! and `replan/correction/NAME` from its targets moved by 1 mm the same way (what the closed
-//! loop asks once a plan is done and slip has left the robots off their targets).
+//! `replan/start_in_frame/NAME` the same within a budget of [`FRAME_BUDGET`] (what a camera
+//! frame leaves: the best verified plan by then), and `replan/correction/NAME` from its
+//! targets moved by 1 mm the same way (what the closed loop asks once a plan is done and slip
+//! has left the robots off their targets).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use magswarm::pipeline::solve;
@@ -15,6 +17,9 @@ use std::path::Path;
 use std::time::Duration;
 
 const PROBLEMS: [&str; 5] = ["two_robots", "triangle", "square", "pentagon", "hexagon"];
+
+/// The re-plan's share of a 33 ms camera frame.
+const FRAME_BUDGET: Duration = Duration::from_millis(25);
 
 fn bench(c: &mut Criterion) {
     let relaxed = planner("relaxed").expect("relaxed");
@@ -34,19 +39,23 @@ fn bench(c: &mut Criterion) {
             .heading_deg;
         let moved =
             |points: &[Point], by: Point| -> Vec<Point> { points.iter().map(|p| p + by).collect() };
+        let starts = moved(&plan.starts, Point::new(0.3, -0.265));
         let cases = [
+            ("start", starts.clone(), plan.heading_deg, None),
             (
-                "start",
-                moved(&plan.starts, Point::new(0.3, -0.265)),
+                "start_in_frame",
+                starts,
                 plan.heading_deg,
+                Some(FRAME_BUDGET),
             ),
             (
                 "correction",
                 moved(&plan.targets, Point::new(0.75, -0.66)),
                 heading_at_end,
+                None,
             ),
         ];
-        for (case, measured, heading) in cases {
+        for (case, measured, heading, budget) in cases {
             group.bench_function(format!("{case}/{name}"), |b| {
                 b.iter(|| {
                     replan(
@@ -55,6 +64,7 @@ fn bench(c: &mut Criterion) {
                         black_box(&measured),
                         heading,
                         relaxed.as_ref(),
+                        budget,
                     )
                     .expect("valid positions")
                 })

@@ -113,6 +113,10 @@ enum Command {
         /// The planner of the plan and of the continuation.
         #[arg(long, default_value = "relaxed")]
         planner: String,
+        /// Time for the continuation (ms, 1 to 600000): planning and shortening stop then and
+        /// the best verified plan so far is written (default: no limit).
+        #[arg(long)]
+        budget_ms: Option<f64>,
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
@@ -277,10 +281,20 @@ fn replan(
     measured: &Path,
     heading: Option<f64>,
     planner_name: &str,
+    budget_ms: Option<f64>,
     out: &Path,
 ) -> Result<(), Failure> {
     use magswarm::pipeline;
     let planner = planner_named(planner_name)?;
+    let budget = match budget_ms {
+        Some(ms) if !(1.0..=600_000.0).contains(&ms) => {
+            return Err(Failure::Usage(format!(
+                "--budget-ms {ms}: must be 1 to 600000 ms"
+            )))
+        }
+        Some(ms) => Some(std::time::Duration::from_secs_f64(ms / 1e3)),
+        None => None,
+    };
     let problem = magswarm::load_problem(problem_file)?;
     let first = pipeline::solve(&problem, planner.as_ref());
     let plan = match (&first.plan, first.status.verified()) {
@@ -299,7 +313,8 @@ fn replan(
     let heading = heading.unwrap_or(plan.heading_deg);
     let next = magswarm::robustness::continuation(&problem, plan, &positions, heading)
         .map_err(|e| Failure::Usage(format!("{}: {e}", measured.display())))?;
-    let report = pipeline::solve(&next, planner.as_ref());
+    let deadline = budget.map(|b| std::time::Instant::now() + b);
+    let report = pipeline::solve_within(&next, planner.as_ref(), deadline);
     export::write_report_dir(out, &next, &report)?;
     print!("{}", magswarm::report::text(&report));
     if !report.status.verified() {
@@ -460,8 +475,9 @@ fn main() -> ExitCode {
             measured,
             heading,
             planner,
+            budget_ms,
             out,
-        } => replan(&problem, &measured, heading, &planner, &out),
+        } => replan(&problem, &measured, heading, &planner, budget_ms, &out),
         Command::Robustness {
             paths,
             planner,

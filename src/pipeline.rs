@@ -230,6 +230,10 @@ fn solve_with_room(
         .into_iter()
         .flat_map(|g| splits.iter().map(move |s| (g, s)))
     {
+        // Past the deadline, the first verified plan is the answer.
+        if inst.out_of_time() && reports.iter().any(|(_, r)| r.status.verified()) {
+            break;
+        }
         if second && split == splits[0] && may_vary && !small {
             if reports.iter().any(|(_, r)| r.status.verified()) {
                 break;
@@ -358,7 +362,13 @@ const FITS_PER_STEP: usize = 3;
 /// the coils' limits (turns give way to aiming pivot steps, surplus tumbles and steps go):
 /// first fitting (A, B) alone; where verification refused what that found, again from its
 /// result with the robots' distances and walls in the fit (up to [`compact::MAX_ROOM_WORK`]).
-fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements, cache: &compact::FitCache) {
+fn shorten(
+    problem: &Problem,
+    plan: &mut Plan,
+    req: &Requirements,
+    cache: &compact::FitCache,
+    deadline: Option<Instant>,
+) {
     let single_mode = plan.schedule.steps.iter().all(|s| match s.primitive {
         crate::motion::Primitive::Pivot { mode, .. } => mode == 0,
         _ => true,
@@ -406,7 +416,15 @@ fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements, cache: &compa
     let mut best: Option<crate::motion::Schedule> = None;
     let mut cut_by_refusals = false;
     for order in [compact::Order::DropsFirst, compact::Order::MergesFirst] {
-        let found = compact::shorten(&plain, &plan.schedule, order, fits, cache, &mut accept);
+        let found = compact::shorten(
+            &plain,
+            &plan.schedule,
+            order,
+            fits,
+            cache,
+            deadline,
+            &mut accept,
+        );
         cut_by_refusals |= found.cut_by_refusals;
         if let Some(s) = found.schedule {
             if best.as_ref().is_none_or(|b| s.len() < b.len()) {
@@ -420,7 +438,7 @@ fn shorten(problem: &Problem, plan: &mut Plan, req: &Requirements, cache: &compa
         let from = best.as_ref().unwrap_or(&plan.schedule);
         let order = compact::Order::DropsFirst;
         if let Some(s) =
-            compact::shorten(&with_room, from, order, fits, cache, &mut accept).schedule
+            compact::shorten(&with_room, from, order, fits, cache, deadline, &mut accept).schedule
         {
             best = Some(s);
         }
@@ -493,7 +511,7 @@ fn whole_steps(
         },
     };
     if let Some(cache) = shorten_with {
-        shorten(problem, &mut plan, &req, cache);
+        shorten(problem, &mut plan, &req, cache, inst.deadline);
     }
     let (verification, trajectory) = match verify::verify(
         &plan.robots,

@@ -116,6 +116,7 @@ fn measured_positions_are_checked() {
         &ok,
         0.0,
         plan::planner("relaxed").unwrap().as_ref(),
+        None,
     )
     .unwrap();
     assert_eq!(report.status, pipeline::Status::Solved);
@@ -155,6 +156,63 @@ fn replan_command_writes_the_continuation_or_names_the_bad_row() {
     assert!(
         !dir.path().join("bad").exists(),
         "nothing written for refused input"
+    );
+    // Within a camera frame's budget: still a verified continuation; no budget at all is
+    // refused.
+    let with_budget = |ms: &str, out: &str| {
+        let args = [
+            "replan",
+            problem,
+            "--measured",
+            "pos.csv",
+            "--budget-ms",
+            ms,
+        ];
+        dir.run(&[&args[..], &["--out", out]].concat())
+    };
+    let out = with_budget("25", "framed");
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(dir.path().join("framed/schedule.csv").is_file());
+    let out = with_budget("0", "never");
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(err.contains("--budget-ms 0"), "{err}");
+    assert!(!dir.path().join("never").exists());
+}
+
+#[test]
+fn a_budgeted_replan_stops_its_search_and_still_verifies() {
+    let file = root().join("problems/two_robots.toml");
+    let problem = magswarm::load_problem(&file).unwrap();
+    let relaxed = plan::planner("relaxed").unwrap();
+    let plan = pipeline::solve(&problem, relaxed.as_ref()).plan.unwrap();
+    let moved: Vec<_> = plan
+        .starts
+        .iter()
+        .map(|p| p + magswarm::Point::new(0.3, -0.265))
+        .collect();
+    let run = |budget| {
+        robustness::replan(
+            &problem,
+            &plan,
+            &moved,
+            plan.heading_deg,
+            relaxed.as_ref(),
+            budget,
+        )
+        .unwrap()
+    };
+    let full = run(None);
+    // A budget spent before planning starts: the first verified plan, not shortened.
+    let framed = run(Some(std::time::Duration::ZERO));
+    for r in [&full, &framed] {
+        assert_eq!(r.status, pipeline::Status::Solved, "{:?}", r.reason);
+    }
+    assert!(
+        framed.steps() > full.steps(),
+        "{} vs {}",
+        framed.steps(),
+        full.steps()
     );
 }
 

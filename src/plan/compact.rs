@@ -689,14 +689,15 @@ const MAX_REFUSED: usize = 4;
 
 /// Shorten `schedule` (which makes `goal`) one primitive at a time, while a shorter shape
 /// refits exactly and `accept` takes its schedule, trying each round's moves in `order`; at
-/// most `max_fits` refits and
-/// [`MAX_REFUSED`] refused schedules.
+/// most `max_fits` refits and [`MAX_REFUSED`] refused schedules, and none after `deadline`
+/// (the shortest accepted so far is kept).
 pub fn shorten(
     goal: &Goal,
     schedule: &Schedule,
     order: Order,
     max_fits: usize,
     cache: &FitCache,
+    deadline: Option<std::time::Instant>,
     accept: &mut dyn FnMut(&Schedule) -> bool,
 ) -> Shortened {
     let mut out = Shortened {
@@ -712,6 +713,9 @@ pub fn shorten(
         for (p, v) in shorter(&prims, &z, goal, order) {
             if fits >= max_fits || refused >= MAX_REFUSED {
                 out.cut_by_refusals = refused >= MAX_REFUSED;
+                break 'rounds;
+            }
+            if deadline.is_some_and(|d| std::time::Instant::now() >= d) {
                 break 'rounds;
             }
             fits += 1;
@@ -795,6 +799,7 @@ mod tests {
             Order::DropsFirst,
             100,
             &FitCache::new(),
+            None,
             &mut |_| true,
         )
         .schedule
@@ -827,7 +832,7 @@ mod tests {
         let (a, b) = replay(&bent, 0.0);
         let goal = plain_goal(a, b);
         for order in [Order::DropsFirst, Order::MergesFirst] {
-            let short = shorten(&goal, &s, order, 100, &FitCache::new(), &mut |_| true)
+            let short = shorten(&goal, &s, order, 100, &FitCache::new(), None, &mut |_| true)
                 .schedule
                 .expect("a shorter schedule");
             assert!(short.len() <= 12, "{order:?}: {} steps", short.len());

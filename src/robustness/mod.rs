@@ -107,15 +107,21 @@ pub fn continuation(
 }
 
 /// Re-plan from measured positions: [`continuation`], planned and verified by `planner`.
+/// With a `budget`, the search (discrete choices, whole-step variants, shortening) stops once
+/// it is spent and the first verified plan found is the answer; each conic solve still gets
+/// at least 1 ms and the plan is still made in whole steps and verified, so the call takes
+/// longer than the budget where the first plan does.
 pub fn replan(
     problem: &Problem,
     plan: &Plan,
     measured: &[Point],
     heading_deg: f64,
     planner: &dyn Planner,
+    budget: Option<std::time::Duration>,
 ) -> Result<Report, ReplanError> {
     let next = continuation(problem, plan, measured, heading_deg)?;
-    Ok(pipeline::solve(&next, planner))
+    let deadline = budget.map(|b| Instant::now() + b);
+    Ok(pipeline::solve_within(&next, planner, deadline))
 }
 
 /// The least worst-robot distance to `targets` that any shared input (A, B) can still reach
@@ -352,7 +358,7 @@ pub fn closed_loop(
             break;
         }
         let clock = Instant::now();
-        let report = replan(problem, plan, &measured, state.heading_deg, planner);
+        let report = replan(problem, plan, &measured, state.heading_deg, planner, None);
         replan_ms.push(clock.elapsed().as_secs_f64() * 1e3);
         replans += 1;
         // A new plan whose own slip would undo what it gains is not worth its steps. Its sweep
