@@ -187,6 +187,13 @@ pub struct Settings {
     pub tolerance_mm: f64,
     /// Steps the closed loop may take, as a multiple of the plan's (plus 20). Default 3.
     pub step_budget_factor: usize,
+    /// For a swarm a shared input corrects in full (two robots), the last steps of a new plan
+    /// whose slip counts against what it gains (the refits absorb the slip of the others).
+    /// Default 4: in 300 runs each, 2 let too many corrections start (two_robots within 1 mm
+    /// 97 %), 4 brought the median worst error from 0.49-0.50 to 0.43-0.46 mm. Larger
+    /// swarms count the whole plan: with 4 they lost (pentagon 93.7 -> 92.7 %, hexagon 88.0 ->
+    /// 84.7 % within floor + 0.5 mm).
+    pub settle_steps: usize,
 }
 
 impl Default for Settings {
@@ -199,6 +206,7 @@ impl Default for Settings {
             camera_sigma_mm: 0.1,
             tolerance_mm: 0.3,
             step_budget_factor: 3,
+            settle_steps: 4,
         }
     }
 }
@@ -364,23 +372,31 @@ pub fn closed_loop(
         // A new plan whose own slip would undo what it gains is not worth its steps. Its sweep
         // errors are refitted away as it runs: its slides and tumble advances count. Of that
         // slip's 2n dimensions about 4 fall in the span a shared input corrects (all for two
-        // robots); the rest add to the floor and are no gain to lose.
+        // robots); the rest add to the floor and are no gain to lose. Two robots are corrected
+        // in full, and the refits of the plan's rest absorb what its steps slip but for its
+        // last few: only their slip counts (`Settings::settle_steps`).
         let uncorrected = Slip {
             sigma_sweep: 0.0,
             ..settings.slip
         };
         let gain = seen - reachable.unwrap_or(0.0);
         let share = (4.0 / (2 * measured.len()) as f64).min(1.0).sqrt();
+        let loss = |s: &Schedule| {
+            let counted = if share >= 1.0 {
+                &s.steps[s.len().saturating_sub(settings.settle_steps)..]
+            } else {
+                &s.steps[..]
+            };
+            let counted = Schedule {
+                steps: counted.to_vec(),
+            };
+            share * uncorrected.spread_mm(&counted, &robots.seps, &robots.tumbles)
+        };
         match report
             .ok()
             .and_then(|r| r.status.verified().then_some(r.plan).flatten())
         {
-            Some(next)
-                if !next.schedule.is_empty()
-                    && share
-                        * uncorrected.spread_mm(&next.schedule, &robots.seps, &robots.tumbles)
-                        < gain =>
-            {
+            Some(next) if !next.schedule.is_empty() && loss(&next.schedule) < gain => {
                 current = next.schedule;
                 at = 0;
             }
