@@ -125,7 +125,8 @@ pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
 
 /// [`solve`] with a budget: planning stops at `deadline` (every conic solve gets the time
 /// left as Clarabel's time limit, and the searches return their best so far), then the plan is
-/// made in whole steps and verified as always.
+/// made in whole steps and verified as always; past it, whole-step variants and the shortening
+/// of schedules stop too, and the first verified plan is the answer.
 pub fn solve_within(problem: &Problem, planner: &dyn Planner, deadline: Option<Instant>) -> Report {
     if let Some(why) = planner.not_applicable(problem) {
         return Report::without_plan(

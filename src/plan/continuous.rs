@@ -938,7 +938,7 @@ pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -
             let along = leg.d / len;
             if let Some(side) = tilt {
                 if len.fract() <= NOISE || len.fract() >= 1.0 - NOISE {
-                    // A whole leg already: nothing to turn.
+                    // Turned only where every tumble leg is fractional.
                     fixed.clear();
                     break;
                 }

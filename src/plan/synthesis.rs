@@ -67,8 +67,8 @@ pub enum SynthesisError {
     TooManySteps(String),
     /// No sequence of primitives within the limits makes the motion.
     NoSequence(String),
-    /// No split of a leg over two headings keeps every robot inside the workspace (its leg's
-    /// region) and every pair apart: the plan would fail verification.
+    /// No split of a leg over two headings keeps every robot's centre its margin inside the
+    /// open workspace and every pair apart (the pipeline re-plans with room for the splits).
     Strayed(String),
 }
 
@@ -330,8 +330,10 @@ impl<'a> Builder<'a> {
 
     /// Every split of a leg of `len` units (`what`) failed [`Self::run_ok`]: inside a leg's
     /// free region (boxes that understate the free space), the first split of `m1` and `m2`
-    /// moves of `unit`, for verification to judge; in the open workspace, which the check
-    /// models exactly, an error.
+    /// moves of `unit`, for verification to judge; in the open workspace an error. There the
+    /// check keeps each centre its margin (the footprint's half-diagonal and a walk's zigzag)
+    /// from the walls, so it refuses what verification would, and some plans a footprint
+    /// along the wall would pass (none in the committed comparison run).
     fn fallback_split(
         &self,
         d: Point,
