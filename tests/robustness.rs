@@ -133,13 +133,7 @@ fn replan_command_writes_the_continuation_or_names_the_bad_row() {
     );
     let out = dir.run(&["replan", problem, "--measured", "pos.csv", "--out", "next"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
-    for f in [
-        "assignment.csv",
-        "schedule.csv",
-        "field.csv",
-        "trajectory.csv",
-        "figure.svg",
-    ] {
+    for f in magswarm::export::PLAN_FILES.iter().chain(&["figure.svg"]) {
         assert!(dir.path().join("next").join(f).is_file(), "{f}");
     }
     dir.write(
