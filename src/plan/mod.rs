@@ -252,20 +252,8 @@ pub fn build_plan(
         });
         if leg.walk {
             a_target += leg.d;
-            // Waypoints from here, relative to the robots' current places.
-            let here: Vec<Point> = (0..robots.len())
-                .map(|i| cont.starts[i] + seps[i] * builder.a + tumbles[i] * builder.b)
-                .collect();
-            let discs = path::discs(
-                &seps,
-                &here,
-                inst.limits.min_distance_mm,
-                inst.zigzag() + 1e-6,
-            );
             let origin = builder.a;
-            let ways = path::waypoints(a_target - origin, &discs).ok_or_else(|| {
-                PlanError::Failed("no pivot walk keeps the minimum distance between robots (a station lies too close)".to_string())
-            })?;
+            let ways = walk_waypoints(inst, &builder, (&seps, &tumbles), &cont.starts, a_target)?;
             for &w in &ways {
                 builder.pivot_leg(origin + w - builder.a, false)?;
                 a_waypoints.push(origin + w);
@@ -280,7 +268,10 @@ pub fn build_plan(
                 .collect();
             let discs = path::discs(&tumbles, &here, inst.limits.min_distance_mm, 0.05);
             let origin = builder.b;
-            let ways = path::waypoints(b_target - origin, &discs)
+            let a = builder.a;
+            let open = builder.region.is_none();
+            let inside = |w: Point| !open || builder.inside(a, origin + w);
+            let ways = path::waypoints(b_target - origin, &discs, inside)
                 .unwrap_or_else(|| vec![b_target - origin]);
             for (j, &w) in ways.iter().enumerate() {
                 let last = j + 1 == ways.len();
@@ -298,6 +289,43 @@ pub fn build_plan(
         b: builder.b,
         a_waypoints,
     })
+}
+
+/// Waypoints (relative to the builder's A, `a_target` last) of a pivot walk to `a_target` that keep
+/// every pair of robots apart (around their forbidden discs) and, in the open workspace, every
+/// robot inside it at each corner, as the continuous model keeps its stations (a leg's region
+/// understates the free space: there verification judges, as for splits). A detour with no
+/// room in the workspace is [`PlanError::Strayed`], so the pipeline re-plans with room.
+fn walk_waypoints(
+    inst: &Instance,
+    builder: &synthesis::Builder,
+    (seps, tumbles): (&[f64], &[f64]),
+    starts: &[Point],
+    a_target: Point,
+) -> Result<Vec<Point>, PlanError> {
+    let (origin, b) = (builder.a, builder.b);
+    let here: Vec<Point> = (0..seps.len())
+        .map(|i| starts[i] + seps[i] * origin + tumbles[i] * b)
+        .collect();
+    let discs = path::discs(
+        seps,
+        &here,
+        inst.limits.min_distance_mm,
+        inst.zigzag() + 1e-6,
+    );
+    let open = builder.region.is_none();
+    let inside = |w: Point| !open || builder.inside(origin + w, b);
+    let goal = a_target - origin;
+    match path::waypoints(goal, &discs, inside) {
+        Some(ways) => Ok(ways),
+        None if path::waypoints(goal, &discs, |_| true).is_some() => Err(PlanError::Strayed(
+            "no pivot walk around the robots' forbidden discs keeps every robot inside the workspace".to_string(),
+        )),
+        None => Err(PlanError::Failed(
+            "no pivot walk keeps the minimum distance between robots (a station lies too close)"
+                .to_string(),
+        )),
+    }
 }
 
 /// Reasons a problem has no plan whatever the planner: checked before planning.
@@ -328,4 +356,76 @@ pub fn precheck(inst: &Instance) -> Option<String> {
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two robots of separations 3 and 9 mm, 9 mm apart at least, in a workspace `height_mm`
+    /// tall, starting 20 mm apart along x at height `y`.
+    fn detour(height_mm: f64, y: f64) -> Result<Vec<Point>, PlanError> {
+        let toml = format!(
+            r#"
+format = 1
+[workspace]
+width_mm = 120
+height_mm = {height_mm}
+[limits]
+min_distance_mm = 9
+[swarm]
+design = "secondary"
+[[swarm.robot]]
+name = "small"
+pivot_separation_mm = 3
+start_mm = [0, {y}]
+[[swarm.robot]]
+name = "large"
+pivot_separation_mm = 9
+start_mm = [20, {y}]
+[targets]
+points_mm = [[-20, {y}], [-40, {y}]]
+"#
+        );
+        let problem = crate::input::parse_problem(std::path::Path::new("detour.toml"), &toml)
+            .expect("a valid problem");
+        let inst = Instance::new(&problem);
+        let (seps, tumbles) = ([3.0, 9.0], [10.0, 10.0]);
+        let starts = [Point::new(0.0, y), Point::new(20.0, y)];
+        let margins = seps.map(|_| inst.margin(&problem.slots[0].robot.clone().unwrap()));
+        let builder = synthesis::Builder::new(&inst, &seps, &tumbles, &starts, margins.to_vec());
+        // A = (-20/3, 0) takes both robots to their targets; the straight walk passes the
+        // pair's disc (centre (-10/3, 0), radius 1.5 plus the zigzag), so it goes around it.
+        walk_waypoints(
+            &inst,
+            &builder,
+            (&seps, &tumbles),
+            &starts,
+            Point::new(-20.0 / 3.0, 0.0),
+        )
+    }
+
+    #[test]
+    fn a_walk_goes_around_a_pair_on_the_side_that_keeps_both_inside() {
+        // Near the top wall the detour above would take the large robot 13.5 mm up, out.
+        let ways = detour(120.0, 50.0).expect("a detour below");
+        assert!(ways.len() >= 2, "{ways:?}");
+        let (corners, goal) = ways.split_at(ways.len() - 1);
+        assert!(corners.iter().all(|w| w.y < 0.0), "{ways:?}");
+        assert!((goal[0] - Point::new(-20.0 / 3.0, 0.0)).norm() < 1e-12);
+        // Near the bottom wall it goes above (so neither side is merely the search's habit).
+        let ways = detour(120.0, -50.0).expect("a detour above");
+        assert!(ways[..ways.len() - 1].iter().all(|w| w.y > 0.0), "{ways:?}");
+        // In the middle of the workspace either side serves.
+        assert!(detour(120.0, 0.0).is_ok());
+    }
+
+    #[test]
+    fn a_walk_with_no_room_to_go_around_is_refused_as_strayed() {
+        // 24 mm tall: neither side has the room, so the pipeline is told to re-plan with it.
+        match detour(24.0, 0.0) {
+            Err(PlanError::Strayed(why)) => assert!(why.contains("inside the workspace"), "{why}"),
+            other => panic!("expected a refusal, got {other:?}"),
+        }
+    }
 }

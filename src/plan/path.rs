@@ -46,9 +46,15 @@ fn clear(a: Point, b: Point, discs: &[Disc]) -> bool {
 
 const SIDES: usize = 12;
 
-/// Waypoints from the origin to `goal` (the origin excluded, `goal` last) avoiding `discs`;
-/// `None` when the ends lie in a disc or no path exists.
-pub fn waypoints(goal: Point, discs: &[Disc]) -> Option<Vec<Point>> {
+/// Waypoints from the origin to `goal` (the origin excluded, `goal` last) avoiding `discs`,
+/// through corners where `allowed` holds (a convex set, such as the box that keeps every robot
+/// inside the workspace, so that the segments between them stay in it too); `None` when the
+/// ends lie in a disc or no such path exists.
+pub fn waypoints(
+    goal: Point,
+    discs: &[Disc],
+    allowed: impl Fn(Point) -> bool,
+) -> Option<Vec<Point>> {
     let start = Point::zeros();
     let inside = |p: Point| {
         discs
@@ -68,7 +74,7 @@ pub fn waypoints(goal: Point, discs: &[Disc]) -> Option<Vec<Point>> {
         for k in 0..SIDES {
             let ang = 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / SIDES as f64;
             let p = d.centre + d.radius * grow * Point::new(ang.cos(), ang.sin());
-            if !inside(p) {
+            if !inside(p) && allowed(p) {
                 nodes.push(p);
             }
         }
@@ -100,10 +106,10 @@ mod tests {
             radius: 1.0,
         }];
         assert_eq!(
-            waypoints(Point::new(0.0, 5.0), &d).unwrap(),
+            waypoints(Point::new(0.0, 5.0), &d, |_| true).unwrap(),
             vec![Point::new(0.0, 5.0)]
         );
-        let path = waypoints(Point::new(10.0, 0.0), &d).unwrap();
+        let path = waypoints(Point::new(10.0, 0.0), &d, |_| true).unwrap();
         assert!(path.len() >= 2);
         let mut prev = Point::zeros();
         let mut length = 0.0;
@@ -124,6 +130,21 @@ mod tests {
             centre: Point::new(5.0, 0.0),
             radius: 1.0,
         }];
-        assert!(waypoints(Point::new(5.2, 0.0), &d).is_none());
+        assert!(waypoints(Point::new(5.2, 0.0), &d, |_| true).is_none());
+    }
+
+    #[test]
+    fn corners_outside_the_allowed_set_are_not_taken() {
+        let d = [Disc {
+            centre: Point::new(5.0, 0.0),
+            radius: 1.0,
+        }];
+        let goal = Point::new(10.0, 0.0);
+        // Either side is as short; with the upper half closed the path goes below.
+        let below = waypoints(goal, &d, |p| p.y <= 1e-9).unwrap();
+        assert!(below.len() >= 2);
+        assert!(below.iter().all(|p| p.y <= 1e-9), "{below:?}");
+        // A band too thin to pass the disc leaves no path.
+        assert!(waypoints(goal, &d, |p| p.y.abs() <= 0.5).is_none());
     }
 }

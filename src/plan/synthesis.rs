@@ -247,7 +247,7 @@ impl<'a> Builder<'a> {
 
     /// Whether every robot at unit displacements (a, b) is inside the workspace (inside its
     /// box of the current leg's region, when the leg has one).
-    fn inside(&self, a: Point, b: Point) -> bool {
+    pub(crate) fn inside(&self, a: Point, b: Point) -> bool {
         self.starts.iter().enumerate().all(|(i, p)| {
             let q = p + self.seps[i] * a + self.tumbles[i] * b;
             // A region lies inside the workspace.
