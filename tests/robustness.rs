@@ -123,6 +123,37 @@ fn measured_positions_are_checked() {
 }
 
 #[test]
+fn robots_slipped_closer_than_the_minimum_distance_are_still_re_planned() {
+    // 10 mm apart where 11 mm are asked: the continuation keeps what is left, less what a walk's
+    // zigzag adds between separations 3 and 9 mm (planning keeps that much more at its stations,
+    // the starts among them), so the starts themselves are allowed and a plan is found.
+    let (problem, plan) = two_robots();
+    let close = [Point::new(-5.0, -30.0), Point::new(5.0, -30.0)];
+    let next = robustness::continuation(&problem, &plan, &close, 0.0).unwrap();
+    let zigzag = 0.5 * (1.0 - 20f64.to_radians().cos());
+    let left = next.limits.min_distance_mm;
+    assert!(
+        left <= 10.0 - 6.0 * zigzag && left > 10.0 - 6.0 * zigzag - 1e-3,
+        "{left}"
+    );
+    let report = robustness::replan(
+        &problem,
+        &plan,
+        &close,
+        0.0,
+        plan::planner("relaxed").unwrap().as_ref(),
+        None,
+    )
+    .unwrap();
+    assert!(
+        report.status.verified(),
+        "{:?}: {:?}",
+        report.status,
+        report.reason
+    );
+}
+
+#[test]
 fn replan_command_writes_the_continuation_or_names_the_bad_row() {
     let dir = Dir::new();
     let problem = root().join("problems/two_robots.toml");

@@ -570,7 +570,7 @@ impl FitCache {
         if let Some(found) = self.fits.lock().ok().and_then(|m| m.get(&key).cloned()) {
             return found;
         }
-        let found = refit(prims, z0, goal);
+        let found = refit(prims, z0, goal, false);
         if let Ok(mut m) = self.fits.lock() {
             m.insert(key, found.clone());
         }
@@ -609,8 +609,9 @@ fn fit_key(prims: &[Prim], z0: &[f64], goal: &Goal) -> Vec<u64> {
     key
 }
 
-/// Refit the variables of `prims` from `z0`; the variables if the residual vanishes.
-fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal) -> Option<Vec<f64>> {
+/// Refit the variables of `prims` from `z0`; the variables if the residual vanishes (or, when
+/// `nearest`, the best the fit found).
+fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal, nearest: bool) -> Option<Vec<f64>> {
     let (lo, hi) = (
         goal.sweep_min_deg.to_radians(),
         goal.sweep_max_deg.to_radians(),
@@ -628,7 +629,7 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal) -> Option<Vec<f64>> {
         r.iter().map(|v| v * v).sum::<f64>().sqrt() < RESIDUAL
     };
     if z0.is_empty() {
-        return small(&z0).then_some(z0);
+        return (nearest || small(&z0)).then_some(z0);
     }
     // A short first run: most shapes that do not fit stall far from zero within it.
     let run = |z0: Vec<f64>, iters: u64| {
@@ -650,7 +651,7 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal) -> Option<Vec<f64>> {
             .ok()
     };
     let first = run(z0, FIRST_ITERS)?;
-    if first.state().get_best_cost() > PROMISING_COST {
+    if first.state().get_best_cost() > PROMISING_COST && !nearest {
         return None;
     }
     let z1 = first.state().get_best_param()?.clone();
@@ -659,7 +660,7 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal) -> Option<Vec<f64>> {
     }
     let res = run(z1, MAX_ITERS)?;
     let z = res.state().get_best_param()?.clone();
-    small(&z).then_some(z)
+    (nearest || small(&z)).then_some(z)
 }
 
 /// `schedule`'s shape with its sweeps and turns refitted to make `goal` exactly (from the
@@ -669,7 +670,19 @@ pub fn refit_schedule(goal: &Goal, schedule: &Schedule) -> Option<Schedule> {
         return None;
     }
     let (prims, z0) = from_schedule(schedule, goal);
-    let z = refit(&prims, z0, goal)?;
+    let z = refit(&prims, z0, goal, false)?;
+    Some(schedule_of(&prims, &z, goal))
+}
+
+/// `schedule`'s shape with its sweeps and turns refitted to come as near `goal` as the fit
+/// gets (least squares in (A, B) unit displacements, exact where the shape can); `None` when
+/// the fit does not run or the shape is longer than [`MAX_PRIMITIVES`].
+pub fn refit_nearest(goal: &Goal, schedule: &Schedule) -> Option<Schedule> {
+    if schedule.len() > MAX_PRIMITIVES {
+        return None;
+    }
+    let (prims, z0) = from_schedule(schedule, goal);
+    let z = refit(&prims, z0, goal, true)?;
     Some(schedule_of(&prims, &z, goal))
 }
 
@@ -771,6 +784,31 @@ mod tests {
             h = next;
         }
         (a, b)
+    }
+
+    #[test]
+    fn a_shape_that_cannot_make_its_goal_comes_as_near_as_it_can() {
+        // One turn and one tumble: B is a unit vector, so B = (2, 0) is out of reach exactly;
+        // the nearest is the tumble along +x, one unit short.
+        let mut s = Schedule::new();
+        s.push(Primitive::Turn { angle_deg: 30.0 }, 0.5);
+        s.push(
+            Primitive::Tumble {
+                sense: TumbleSense::Forward,
+            },
+            0.5,
+        );
+        let goal = plain_goal(Point::zeros(), Point::new(2.0, 0.0));
+        assert!(refit_schedule(&goal, &s).is_none());
+        let near = refit_nearest(&goal, &s).expect("a nearest fit");
+        assert_eq!(near.len(), s.len());
+        let (a, b) = replay(&near, 0.0);
+        assert!(a.norm() < 1e-9);
+        assert!((b - Point::new(1.0, 0.0)).norm() < 1e-4, "{b:?}");
+        // Where the shape can, the nearest is the exact fit.
+        let reachable = plain_goal(Point::zeros(), Point::new(0.0, 1.0));
+        let (_, b) = replay(&refit_nearest(&reachable, &s).unwrap(), 0.0);
+        assert!((b - Point::new(0.0, 1.0)).norm() < 1e-9, "{b:?}");
     }
 
     #[test]

@@ -56,6 +56,12 @@ pub fn similar(m: Point, v: Point) -> Point {
     Point::new(m.x * v.x - m.y * v.y, m.y * v.x + m.x * v.y)
 }
 
+/// Distance a unit robot's centre strays from the chord of a pivot walk with sweeps up to
+/// `sweep_max_deg`: the sagitta of one step's arc, (1 - cos(theta_max / 2)) / 2.
+pub fn zigzag(sweep_max_deg: f64) -> f64 {
+    0.5 * (1.0 - (sweep_max_deg / 2.0).to_radians().cos())
+}
+
 impl Instance {
     /// Whether the budget is spent.
     pub fn out_of_time(&self) -> bool {
@@ -185,9 +191,9 @@ impl Instance {
     }
 
     /// Distance a unit robot's centre strays from the chord of a pivot walk at the largest
-    /// sweep: the sagitta of one step's arc, (1 - cos(theta_max / 2)) / 2.
+    /// sweep ([`zigzag`]).
     pub fn zigzag(&self) -> f64 {
-        0.5 * (1.0 - (self.limits.sweep_max_deg / 2.0).to_radians().cos())
+        zigzag(self.limits.sweep_max_deg)
     }
 
     /// Pivot steps per unit of pivot displacement at the largest sweep.

@@ -102,7 +102,7 @@ pub fn continuation(
     next.targets = Targets::Points(plan.targets.clone());
     next.assignment = Assignment::Fixed;
     next.final_place = None;
-    next.limits = limits_from(problem.limits, measured);
+    next.limits = limits_from(problem.limits, measured, &plan.robots);
     Ok(next)
 }
 
@@ -133,23 +133,39 @@ pub fn floor_mm(
     tumbles: &[f64],
     targets: &[Point],
 ) -> Option<f64> {
+    closest_move(positions, (seps, tumbles), targets, None).map(|(floor, ..)| floor)
+}
+
+/// The shared input (A, B) that brings robots at `positions` nearest their `targets` by the
+/// worst robot's distance (what [`floor_mm`] measures), with that distance; with `tumble` given,
+/// B is that and only A is chosen. One second-order cone program; `None` when Clarabel does not
+/// solve it.
+fn closest_move(
+    positions: &[Point],
+    (seps, tumbles): (&[f64], &[f64]),
+    targets: &[Point],
+    tumble: Option<Point>,
+) -> Option<(f64, Point, Point)> {
     let mut prog = Program::new();
     let a = prog.add_vars(2);
-    let b = prog.add_vars(2);
+    let b = tumble.is_none().then(|| prog.add_vars(2));
     let r = prog.add_vars(1);
     prog.cost(r, 1.0);
     for (((p, &s), &t), q) in positions.iter().zip(seps).zip(tumbles).zip(targets) {
-        let d = p - q;
-        prog.norm_le(
-            (vec![(r, 1.0)], 0.0),
-            vec![
-                (vec![(a, s), (b, t)], d.x),
-                (vec![(a + 1, s), (b + 1, t)], d.y),
-            ],
-        );
+        let d = p - q + t * tumble.unwrap_or_else(Point::zeros);
+        let axis = |k: usize, c: f64| {
+            let mut terms = vec![(a + k, s)];
+            terms.extend(b.map(|b| (b + k, t)));
+            (terms, c)
+        };
+        prog.norm_le((vec![(r, 1.0)], 0.0), vec![axis(0, d.x), axis(1, d.y)]);
     }
     let sol = prog.solve();
-    (sol.status == SolveStatus::Solved).then(|| sol.x[r].max(0.0))
+    (sol.status == SolveStatus::Solved).then(|| {
+        let at = |k: usize| Point::new(sol.x[k], sol.x[k + 1]);
+        let tumble = b.map_or_else(|| tumble.unwrap_or_else(Point::zeros), at);
+        (sol.x[r].max(0.0), at(a), tumble)
+    })
 }
 
 /// How a Monte Carlo run is driven.
@@ -187,12 +203,11 @@ pub struct Settings {
     pub tolerance_mm: f64,
     /// Steps the closed loop may take, as a multiple of the plan's (plus 20). Default 3.
     pub step_budget_factor: usize,
-    /// For a swarm a shared input corrects in full (two robots), the last steps of a new plan
-    /// whose slip counts against what it gains (the refits absorb the slip of the others).
-    /// Default 4: in 300 runs each, 2 let too many corrections start (two_robots within 1 mm
-    /// 97 %), 4 brought the median worst error from 0.49-0.50 to 0.43-0.46 mm. Larger
-    /// swarms count the whole plan: with 4 they lost (pentagon 93.7 -> 92.7 %, hexagon 88.0 ->
-    /// 84.7 % within floor + 0.5 mm).
+    /// The last steps of a new plan whose slip counts against what it gains (the refits of
+    /// the plan's rest absorb the correctable part of the others' slip). Default 4: in 300
+    /// runs each, 2 let too many two-robot corrections start (two_robots within 1 mm 97 %);
+    /// counting a pattern's whole plan instead stopped corrections early (triangle 90.7 %
+    /// within floor + 0.5 mm, against 97.3 % with 4).
     pub settle_steps: usize,
 }
 
@@ -372,9 +387,9 @@ pub fn closed_loop(
         // A new plan whose own slip would undo what it gains is not worth its steps. Its sweep
         // errors are refitted away as it runs: its slides and tumble advances count. Of that
         // slip's 2n dimensions about 4 fall in the span a shared input corrects (all for two
-        // robots); the rest add to the floor and are no gain to lose. Two robots are corrected
-        // in full, and the refits of the plan's rest absorb what its steps slip but for its
-        // last few: only their slip counts (`Settings::settle_steps`).
+        // robots); the rest add to the floor and are no gain to lose. The refits of the plan's
+        // rest absorb the correctable part of what its steps slip but for its last few: only
+        // their slip counts (`Settings::settle_steps`).
         let uncorrected = Slip {
             sigma_sweep: 0.0,
             ..settings.slip
@@ -382,20 +397,15 @@ pub fn closed_loop(
         let gain = seen - reachable.unwrap_or(0.0);
         let share = (4.0 / (2 * measured.len()) as f64).min(1.0).sqrt();
         let loss = |s: &Schedule| {
-            let counted = if share >= 1.0 {
-                &s.steps[s.len().saturating_sub(settings.settle_steps)..]
-            } else {
-                &s.steps[..]
+            let last = Schedule {
+                steps: s.steps[s.len().saturating_sub(settings.settle_steps)..].to_vec(),
             };
-            let counted = Schedule {
-                steps: counted.to_vec(),
-            };
-            share * uncorrected.spread_mm(&counted, &robots.seps, &robots.tumbles)
+            share * uncorrected.spread_mm(&last, &robots.seps, &robots.tumbles)
         };
-        match report
+        let report = report
             .ok()
-            .and_then(|r| r.status.verified().then_some(r.plan).flatten())
-        {
+            .and_then(|r| r.status.verified().then_some(r.plan).flatten());
+        match report {
             Some(next) if !next.schedule.is_empty() && loss(&next.schedule) < gain => {
                 current = next.schedule;
                 at = 0;
@@ -412,30 +422,10 @@ pub fn closed_loop(
     }
 }
 
-/// The (A, B) that brings robots at `positions` nearest their `targets` (least squares; exact
-/// for two robots of different separations).
-fn least_squares_move(
-    positions: &[Point],
-    robots: &Robots,
-    targets: &[Point],
-) -> Option<(Point, Point)> {
-    let n = positions.len();
-    let mut j = nalgebra::DMatrix::<f64>::zeros(2 * n, 4);
-    let mut r = nalgebra::DVector::<f64>::zeros(2 * n);
-    for i in 0..n {
-        for axis in 0..2 {
-            j[(2 * i + axis, axis)] = robots.seps[i];
-            j[(2 * i + axis, 2 + axis)] = robots.tumbles[i];
-            r[2 * i + axis] = targets[i][axis] - positions[i][axis];
-        }
-    }
-    let x = j.svd(true, true).solve(&r, 1e-12).ok()?;
-    Some((Point::new(x[0], x[1]), Point::new(x[2], x[3])))
-}
-
 /// `rest` refitted (sweeps and turns, [`crate::plan::compact::refit_schedule`]) to make the
-/// least-squares move from the `measured` positions at `heading_deg`, if it can and the
-/// result passes verification from there.
+/// move that brings the worst robot nearest from the `measured` positions at `heading_deg`
+/// (else the nearest the rest's shape comes to it, where that beats the rest as it is), if
+/// the result passes verification from there.
 fn refit_rest(
     problem: &Problem,
     plan: &Plan,
@@ -444,7 +434,7 @@ fn refit_rest(
     heading_deg: f64,
     rest: &Schedule,
 ) -> Option<Schedule> {
-    use crate::plan::compact::{refit_schedule, Goal};
+    use crate::plan::compact::{refit_nearest, refit_schedule, Goal};
     let lim = problem.limits;
     let goal = |a, b| Goal {
         a,
@@ -455,22 +445,34 @@ fn refit_rest(
         step_s: 1.0 / lim.step_rate_hz,
         room: None,
     };
-    // The whole least-squares move; else (a tumble run's length cannot change) the rest's own
-    // tumbling and the pivot displacement that best goes with it.
-    let (a, b) = least_squares_move(measured, robots, &plan.targets)?;
-    let schedule = refit_schedule(&goal(a, b), rest).or_else(|| {
-        let b = crate::sim::UnitState::new(heading_deg)
-            .after_schedule(rest)
-            .b;
-        let (num, den) = measured.iter().zip(&plan.targets).enumerate().fold(
-            (Point::zeros(), 0.0),
-            |(num, den), (i, (m, q))| {
-                let s = robots.seps[i];
-                (num + s * (q - m - robots.tumbles[i] * b), den + s * s)
-            },
-        );
-        refit_schedule(&goal(num / den, b), rest)
-    })?;
+    // The move that brings the worst robot nearest (the floor's own measure); else (a tumble
+    // run's length cannot change) the rest's own tumbling and the pivot displacement that best
+    // goes with it.
+    let kinds = (&robots.seps[..], &robots.tumbles[..]);
+    let (_, a, b) = closest_move(measured, kinds, &plan.targets, None)?;
+    let schedule = refit_schedule(&goal(a, b), rest)
+        .or_else(|| {
+            let b = crate::sim::UnitState::new(heading_deg)
+                .after_schedule(rest)
+                .b;
+            let (_, a, b) = closest_move(measured, kinds, &plan.targets, Some(b))?;
+            refit_schedule(&goal(a, b), rest)
+        })
+        .or_else(|| {
+            // No exact fit (a short rest has too few sweeps and turns): the nearest, where it
+            // brings the worst robot closer than the rest as it is.
+            let near = refit_nearest(&goal(a, b), rest)?;
+            let worst = |s: &Schedule| {
+                let u = crate::sim::UnitState::new(heading_deg).after_schedule(s);
+                measured
+                    .iter()
+                    .zip(kinds.0.iter().zip(kinds.1))
+                    .zip(&plan.targets)
+                    .map(|((m, (&sep, &t)), q)| (m + sep * u.a + t * u.b - q).norm())
+                    .fold(0.0, f64::max)
+            };
+            (worst(&near) < worst(rest)).then_some(near)
+        })?;
     let start = SwarmState {
         positions: measured.to_vec(),
         heading_deg,
@@ -478,7 +480,7 @@ fn refit_rest(
     let req = crate::verify::Requirements {
         workspace: problem.workspace,
         obstacles: &problem.obstacles,
-        limits: limits_from(lim, measured),
+        limits: limits_from(lim, measured, &plan.robots),
         error_tolerance_mm: f64::INFINITY,
         start_region: None,
         formation_centre: None,
@@ -488,11 +490,22 @@ fn refit_rest(
     v.passed().then_some(schedule)
 }
 
-/// `limits` for going on from `measured` positions: slip may have brought robots closer than
-/// the minimum distance, so they keep what is left of it.
-fn limits_from(limits: crate::problem::Limits, measured: &[Point]) -> crate::problem::Limits {
+/// `limits` for going on from `measured` positions of `robots`: slip may have brought robots
+/// closer than the minimum distance, so they keep what is left of it, less what a pivot walk's
+/// zigzag adds to a pair's relative motion (planning keeps that much more at its stations, the
+/// starts among them).
+fn limits_from(
+    limits: crate::problem::Limits,
+    measured: &[Point],
+    robots: &[crate::robot::Robot],
+) -> crate::problem::Limits {
+    let seps = robots.iter().map(|r| r.primary_separation());
+    let spread =
+        seps.clone().fold(f64::NEG_INFINITY, f64::max) - seps.fold(f64::INFINITY, f64::min);
+    let slack = spread.max(0.0) * crate::plan::instance::zigzag(limits.sweep_max_deg) + 1e-4;
+    let left = (closest(measured) * (1.0 - 1e-6) - slack).max(0.0);
     crate::problem::Limits {
-        min_distance_mm: limits.min_distance_mm.min(closest(measured) * (1.0 - 1e-6)),
+        min_distance_mm: limits.min_distance_mm.min(left),
         ..limits
     }
 }
