@@ -392,8 +392,10 @@ points_mm = [[-20, {y}], [-40, {y}]]
         let inst = Instance::new(&problem);
         let (seps, tumbles) = ([3.0, 9.0], [10.0, 10.0]);
         let starts = [Point::new(0.0, y), Point::new(20.0, y)];
-        let margins = seps.map(|_| inst.margin(&problem.slots[0].robot.clone().unwrap()));
-        let builder = synthesis::Builder::new(&inst, &seps, &tumbles, &starts, margins.to_vec());
+        let margins: Vec<f64> = (problem.slots.iter())
+            .map(|s| inst.margin(s.robot.as_ref().expect("a robot of its own")))
+            .collect();
+        let builder = synthesis::Builder::new(&inst, &seps, &tumbles, &starts, margins);
         // A = (-20/3, 0) takes both robots to their targets; the straight walk passes the
         // pair's disc (centre (-10/3, 0), radius 1.5 plus the zigzag), so it goes around it.
         walk_waypoints(
@@ -407,7 +409,7 @@ points_mm = [[-20, {y}], [-40, {y}]]
 
     #[test]
     fn a_walk_goes_around_a_pair_on_the_side_that_keeps_both_inside() {
-        // Near the top wall the detour above would take the large robot 13.5 mm up, out.
+        // Near the top wall the detour above would take the large robot about 14 mm up, out.
         let ways = detour(120.0, 50.0).expect("a detour below");
         assert!(ways.len() >= 2, "{ways:?}");
         let (corners, goal) = ways.split_at(ways.len() - 1);
