@@ -530,9 +530,10 @@ fn a_whole_tumble_leg_may_turn_off_its_line_where_the_line_pins_its_length() {
 
 #[test]
 fn relaxed_takes_choices_in_bound_order_while_its_gap_stays_open() {
-    // Designed six-robot instance 3 of the comparison run: relaxed's rounding and swaps ended
-    // at 20.6 continuous steps (26 s in whole steps) where exact's choice needs 9.8 (6 s);
-    // the other choices, taken in the order of their bound programs, find it.
+    // Designed six-robot instance 3 of the comparison run: relaxed's rounding and swaps end
+    // at 13.1 continuous steps (20.6 before their solves tried the bound's sides for close
+    // starts) where exact's choice needs 9.8; the other choices, taken in the order of their
+    // bound programs, find it.
     use magswarm::generate::{generate, InstanceKind};
     use magswarm::plan::{instance::Instance, Planner};
     let problem = generate(InstanceKind::Designed, 6, 3).unwrap();
@@ -547,7 +548,7 @@ fn relaxed_takes_choices_in_bound_order_while_its_gap_stays_open() {
         ..Default::default()
     };
     let far = without.plan(&inst).unwrap().continuous.time_steps;
-    assert!(far > 1.5 * e, "without the check {far} vs {e}");
+    assert!(far > 1.2 * e, "without the check {far} vs {e}");
 }
 
 #[test]

@@ -20,6 +20,9 @@
 //! discs where two robots would be too close, and a pivot step moves A along an arc of at most
 //! `theta_max / 2` ([`pivot_floor`]).
 //!
+//! With designed starts, the robots' distance there is not convex either: each tumble count's
+//! program is searched over sectors of the directions between close starts ([`kept_apart`]).
+//!
 //! A free rotation with a least radius makes the pose `m` (radius times the rotation's unit
 //! vector) range over an annulus, which is not convex. Its rotation range is split into
 //! sectors of at most [`SECTOR_DEG`]; in a sector of width w about direction `u`, `|m| >= r`
@@ -289,7 +292,7 @@ impl RelaxedValues {
     fn of_parts(inst: &Instance, parts: &[Part], error_sq: f64) -> Self {
         let values = parts
             .par_iter()
-            .map(|&part| Some(solve(inst, part, error_sq, Goal::Relaxed)))
+            .map(|&part| Some(relaxed_value(inst, part, error_sq)))
             .collect();
         RelaxedValues {
             values,
@@ -337,7 +340,7 @@ impl RelaxedValues {
         let error_sq = self.error_sq;
         let solved: Vec<_> = take
             .par_iter()
-            .map(|&k| solve(inst, choices[k].part(), error_sq, Goal::Relaxed))
+            .map(|&k| relaxed_value(inst, choices[k].part(), error_sq))
             .collect();
         for (&k, v) in take.iter().zip(solved) {
             self.values[k] = Some(v);
@@ -377,7 +380,7 @@ pub fn relaxed_values(
 ) -> Vec<Result<(f64, f64), BoundFailure>> {
     choices
         .par_iter()
-        .map(|c| solve(inst, c.part(), error_sq, Goal::Relaxed))
+        .map(|c| relaxed_value(inst, c.part(), error_sq))
         .collect()
 }
 
@@ -484,14 +487,31 @@ fn refine(
 ) -> Result<usize, BoundFailure> {
     let w = inst.pivot_cost();
     let floor = pivot_floor(inst, part, error_sq)?;
-    // (primitives, h(K)) for K tumbles; `None` when K tumbles cannot reach the allowed set.
-    let steps = |k: usize| -> Result<Option<(usize, f64)>, BoundFailure> {
-        match solve(inst, part, error_sq, Goal::Tumbles(k)) {
-            Ok((g, _)) => {
-                let pivots = (w * g).max(floor);
-                let m = (pivots - ROUNDING_SLACK).ceil().max(0.0) as usize;
-                Ok(Some((k + m, k as f64 + pivots)))
-            }
+    // (primitives, h(K)) for K tumbles, the primitives kept apart where they would be below
+    // `best`; `None` when K tumbles cannot reach the allowed set.
+    let steps = |k: usize, best: usize| -> Result<Option<(usize, f64)>, BoundFailure> {
+        let root = match solve(inst, part, error_sq, Goal::Tumbles(k)) {
+            Ok(root) => root,
+            Err(BoundFailure::Infeasible) => return Ok(None),
+            Err(e) => return Err(e),
+        };
+        let total = |g: f64| k + ((w * g).max(floor) - ROUNDING_SLACK).ceil().max(0.0) as usize;
+        // h of the convex relaxation, convex in K, prunes the K not tried.
+        let h = k as f64 + (w * root.value).max(floor);
+        if total(root.value) >= best {
+            return Ok(Some((total(root.value), h)));
+        }
+        let enough = (best - k) as f64 / w;
+        match kept_apart(
+            inst,
+            part,
+            error_sq,
+            Goal::Tumbles(k),
+            root,
+            enough,
+            APART_SOLVES,
+        ) {
+            Ok((g, _)) => Ok(Some((total(g), h))),
             Err(BoundFailure::Infeasible) => Ok(None),
             Err(e) => Err(e),
         }
@@ -500,7 +520,9 @@ fn refine(
     let below = (b_star - ROUNDING_SLACK).floor().max(0.0) as usize;
     // Downward from |B*|: h grows as K falls; an infeasible K makes every smaller one so.
     for k in (0..=below).rev() {
-        let Some((total, h)) = steps(k)? else { break };
+        let Some((total, h)) = steps(k, best)? else {
+            break;
+        };
         best = best.min(total);
         if h - ROUNDING_SLACK >= best as f64 {
             break;
@@ -509,7 +531,7 @@ fn refine(
     // Upward: h grows with K beyond |B*|, and K alone bounds the total.
     let mut k = below + 1;
     while k < best {
-        if let Some((total, h)) = steps(k)? {
+        if let Some((total, h)) = steps(k, best)? {
             best = best.min(total);
             if h - ROUNDING_SLACK >= best as f64 {
                 break;
@@ -555,7 +577,7 @@ fn pivot_floor(inst: &Instance, part: Part, error_sq: f64) -> Result<f64, BoundF
     let mut side = [0.0; 4];
     for (k, slot) in side.iter_mut().enumerate() {
         let (axis, sign) = (k / 2, if k % 2 == 0 { 1.0 } else { -1.0 });
-        *slot = solve(inst, part, error_sq, Goal::Extent { axis, sign })?.0;
+        *slot = solve(inst, part, error_sq, Goal::Extent { axis, sign })?.value;
     }
     let centre = Point::new(0.5 * (side[0] + side[1]), 0.5 * (side[2] + side[3]));
     let rho = 0.5 * (side[1] - side[0]).hypot(side[3] - side[2]) + ROUNDING_SLACK;
@@ -569,13 +591,172 @@ fn pivot_floor(inst: &Instance, part: Part, error_sq: f64) -> Result<f64, BoundF
     Ok((path / arc_per_step).max(0.0))
 }
 
-/// One bound program: variables A, |A|, B, |B|, centre, pose, starts, errors.
-fn solve(
+/// Pairs of robots `(i, j)` with designed starts and the unit direction of `p_i - p_j` on
+/// which a bound program's search over start distances ([`kept_apart`]) put them.
+pub type Sides = Vec<(usize, usize, Point)>;
+
+/// The sides on which `choice`'s bound program puts its pairs of robots whose designed starts
+/// would otherwise be too close (empty when no pair binds), and the least value found with
+/// them kept apart (a bound, steps). A continuous solve linearised there starts from the
+/// bound's global choice of sides rather than from its own first solution's.
+pub fn start_sides(inst: &Instance, choice: &Choice) -> Option<(f64, Sides)> {
+    let part = choice.part();
+    let root = solve(inst, part, 0.0, Goal::Relaxed).ok()?;
+    let goal = Goal::Relaxed;
+    kept_apart(inst, part, 0.0, goal, root, f64::INFINITY, SIDES_SOLVES).ok()
+}
+
+/// A choice's (or piece's) least `|A| / sin(theta_max / 2) + |B|` (steps) and `|B|` there.
+fn relaxed_value(inst: &Instance, part: Part, error_sq: f64) -> Result<(f64, f64), BoundFailure> {
+    solve(inst, part, error_sq, Goal::Relaxed).map(|r| (r.value, r.b_norm))
+}
+
+/// Most conic solves of one search over the robots' start distances ([`kept_apart`]); past
+/// it, the least value of the regions still open is the bound (valid, less tight).
+const APART_SOLVES: usize = 40;
+
+/// Most conic solves of the search for [`start_sides`]: sides to start a local solve from.
+const SIDES_SOLVES: usize = 12;
+
+/// Two robots with designed starts keep the minimum distance `d` there: `v = p_i - p_j` has
+/// `|v| >= d`, which is not convex. Within a sector of directions of v from `from_deg` to
+/// `to_deg` (narrower than 180 degrees), it implies the half-plane `v . mid >= d cos(w / 2)`,
+/// and the sectors of a pair cover every direction: a branch-and-bound over them gives the
+/// least value over starts that keep every distance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Apart {
+    i: usize,
+    j: usize,
+    from_deg: f64,
+    to_deg: f64,
+}
+
+/// One region of a bound program: its pairs' sectors and its solution.
+struct Region {
+    apart: Vec<Apart>,
+    value: f64,
+    b_norm: f64,
+    starts: Vec<Point>,
+}
+
+/// One bound program as it is (the robots' start distances left out: a convex relaxation).
+fn solve(inst: &Instance, part: Part, error_sq: f64, goal: Goal) -> Result<Region, BoundFailure> {
+    solve_region(inst, part, error_sq, goal, &[])
+}
+
+/// The least value of the bound program whose convex relaxation `root` is, over starts that
+/// keep every pair of robots (not both given) the minimum distance apart: a best-first
+/// branch-and-bound over the sectors of their directions ([`Apart`]). It stops once the least
+/// open region's value reaches `enough` or after `max_solves` solves, with that value
+/// (a bound); and the sides of the least region's pairs.
+fn kept_apart(
     inst: &Instance,
     part: Part,
     error_sq: f64,
     goal: Goal,
-) -> Result<(f64, f64), BoundFailure> {
+    root: Region,
+    enough: f64,
+    max_solves: usize,
+) -> Result<(f64, Sides), BoundFailure> {
+    // The minimum distance as verification applies it, less the solver's slack.
+    let d = inst.limits.min_distance_mm * (1.0 - 1e-9) - 1e-9;
+    let n = inst.n();
+    let pairs: Vec<(usize, usize)> = (0..n)
+        .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+        .filter(|&(i, j)| inst.slots[i].start.is_none() || inst.slots[j].start.is_none())
+        .collect();
+    if d <= 0.0 || pairs.is_empty() {
+        return Ok((root.value, Vec::new()));
+    }
+    let floor = root.value;
+    let mut open = vec![root];
+    let mut solves = 1;
+    loop {
+        // The least open region: its value is a bound over every region.
+        let Some(k) = (0..open.len()).min_by(|&a, &b| open[a].value.total_cmp(&open[b].value))
+        else {
+            return Err(BoundFailure::Infeasible);
+        };
+        let region = open.swap_remove(k);
+        let worst = pairs
+            .iter()
+            .map(|&(i, j)| (i, j, region.starts[i] - region.starts[j]))
+            .filter(|(_, _, v)| v.norm() < d - 1e-6)
+            .min_by(|x, y| x.2.norm().total_cmp(&y.2.norm()));
+        let Some((i, j, v)) = worst.filter(|_| solves < max_solves && region.value < enough) else {
+            let sides = (region.apart.iter())
+                .map(|a| {
+                    let v = region.starts[a.i] - region.starts[a.j];
+                    let dir = if v.norm() > 1e-9 {
+                        v / v.norm()
+                    } else {
+                        heading_vector(0.5 * (a.from_deg + a.to_deg))
+                    };
+                    (a.i, a.j, dir)
+                })
+                .collect();
+            return Ok((region.value.max(floor), sides));
+        };
+        let towards = if v.norm() > 1e-9 {
+            v.y.atan2(v.x).to_degrees()
+        } else {
+            0.0
+        };
+        for sector in split(&region.apart, i, j, towards) {
+            let mut apart: Vec<Apart> = (region.apart.iter())
+                .filter(|a| (a.i, a.j) != (i, j))
+                .copied()
+                .collect();
+            apart.push(sector);
+            solves += 1;
+            match solve_region(inst, part, error_sq, goal, &apart) {
+                Ok(child) => open.push(child),
+                Err(BoundFailure::Infeasible) => {}
+                Err(e) => return Err(e),
+            }
+        }
+    }
+}
+
+/// The sectors that replace pair (i, j)'s sector in `apart` (the whole turn when it has
+/// none), split at the direction `towards_deg` of its offending offset: four quarters from
+/// it, or two halves of the sector (at its middle when the direction is near an edge).
+fn split(apart: &[Apart], i: usize, j: usize, towards_deg: f64) -> Vec<Apart> {
+    let sector = |from_deg: f64, to_deg: f64| Apart {
+        i,
+        j,
+        from_deg,
+        to_deg,
+    };
+    match apart.iter().find(|a| (a.i, a.j) == (i, j)) {
+        None => (0..4)
+            .map(|q| {
+                let from = towards_deg + 90.0 * q as f64;
+                sector(from, from + 90.0)
+            })
+            .collect(),
+        Some(a) => {
+            let w = a.to_deg - a.from_deg;
+            let at = a.from_deg + (towards_deg - a.from_deg).rem_euclid(360.0);
+            let at = if at > a.from_deg + 0.2 * w && at < a.to_deg - 0.2 * w {
+                at
+            } else {
+                a.from_deg + 0.5 * w
+            };
+            vec![sector(a.from_deg, at), sector(at, a.to_deg)]
+        }
+    }
+}
+
+/// One bound program: variables A, |A|, B, |B|, centre, pose, starts, errors; the pairs in
+/// `apart` kept within their sectors.
+fn solve_region(
+    inst: &Instance,
+    part: Part,
+    error_sq: f64,
+    goal: Goal,
+    apart: &[Apart],
+) -> Result<Region, BoundFailure> {
     let choice = part.choice;
     let n = inst.n();
     let mut prog = Program::new();
@@ -658,6 +839,21 @@ fn solve(
             min_radius(inst) * half_width.cos(),
         );
     }
+    let d = inst.limits.min_distance_mm * (1.0 - 1e-9) - 1e-9;
+    for sector in apart {
+        let (u1, u2) = (
+            heading_vector(sector.from_deg),
+            heading_vector(sector.to_deg),
+        );
+        let mid = heading_vector(0.5 * (sector.from_deg + sector.to_deg));
+        let half_width = 0.5 * (sector.to_deg - sector.from_deg).to_radians();
+        let (pi, pj) = (p + 2 * sector.i, p + 2 * sector.j);
+        let v = |x: f64, y: f64| -> Linear { vec![(pi, x), (pi + 1, y), (pj, -x), (pj + 1, -y)] };
+        // cross(u1, v) >= 0, cross(v, u2) >= 0 and v . mid >= d cos(w / 2).
+        prog.ge(v(-u1.y, u1.x), 0.0);
+        prog.ge(v(u2.y, -u2.x), 0.0);
+        prog.ge(v(mid.x, mid.y), d * half_width.cos());
+    }
     let sol = prog.solve_with(&inst.solver_settings());
     match sol.status {
         SolveStatus::Solved => {
@@ -667,7 +863,14 @@ fn solve(
                 Goal::Tumbles(_) => norm(a),
                 Goal::Extent { axis, .. } => sol.x[a + axis],
             };
-            Ok((value, norm(b)))
+            Ok(Region {
+                apart: apart.to_vec(),
+                value,
+                b_norm: norm(b),
+                starts: (0..n)
+                    .map(|i| Point::new(sol.x[p + 2 * i], sol.x[p + 2 * i + 1]))
+                    .collect(),
+            })
         }
         SolveStatus::Infeasible => Err(BoundFailure::Infeasible),
         _ => Err(BoundFailure::Solver(sol.detail)),
@@ -739,6 +942,74 @@ mod tests {
             }
             assert!(positive > 0, "{file}: the floor says something");
         }
+    }
+
+    /// Two robots (s = 3, 9) with designed starts on the line y = -40 and targets 12 mm
+    /// apart one above the other: the starts differ by `(0, 12) + 6 A`, so the line needs
+    /// `A_y = -2`, and 11 mm between the starts needs `|6 A_x| >= 11` (B, up to 10 tumbles,
+    /// takes up the rest).
+    fn designed_pair() -> Instance {
+        let text = r#"
+format = 1
+[swarm]
+design = "secondary"
+[[swarm.robot]]
+name = "small"
+pivot_separation_mm = 3
+[[swarm.robot]]
+name = "large"
+pivot_separation_mm = 9
+[start_region]
+from_mm = [-50, -40]
+to_mm = [50, -40]
+[targets]
+points_mm = [[0, 20], [0, 8]]
+[limits]
+sweep_max_deg = 40
+min_distance_mm = 11
+"#;
+        let path = std::path::Path::new("pair.toml");
+        Instance::new(&crate::input::parse_problem(path, text).unwrap())
+    }
+
+    #[test]
+    fn designed_starts_kept_apart_raise_the_bound_to_the_least_a_that_parts_them() {
+        let inst = designed_pair();
+        let (choices, _) = crate::plan::exact::all_choices(&inst, 10);
+        let part = Part {
+            choice: &choices[0],
+            sector: None,
+        };
+        let root = solve(&inst, part, 0.0, Goal::Tumbles(10)).unwrap();
+        // Without the distance the starts coincide: |A| = 2.
+        assert!((root.value - 2.0).abs() < 1e-6, "{}", root.value);
+        let (g, sides) = kept_apart(
+            &inst,
+            part,
+            0.0,
+            Goal::Tumbles(10),
+            root,
+            f64::INFINITY,
+            400,
+        )
+        .unwrap();
+        let least = 2.0f64.hypot(11.0 / 6.0);
+        assert!(
+            g <= least + 1e-6,
+            "a bound: {g} above the true least {least}"
+        );
+        assert!(g > least - 0.02, "tight within 1 %: {g} vs {least}");
+        assert_eq!(sides.len(), 1);
+        let (i, j, dir) = sides[0];
+        assert_eq!((i, j), (0, 1));
+        assert!(
+            dir.y.abs() < 1e-3 && (dir.x.abs() - 1.0).abs() < 1e-3,
+            "{dir}"
+        );
+        // Stopped early, the search still bounds from below.
+        let root = solve(&inst, part, 0.0, Goal::Tumbles(10)).unwrap();
+        let (early, _) = kept_apart(&inst, part, 0.0, Goal::Tumbles(10), root, 2.2, 400).unwrap();
+        assert!((2.2 - 1e-9..=g + 1e-9).contains(&early), "{early}");
     }
 
     #[test]

@@ -174,6 +174,23 @@ pub struct Linearisation {
 }
 
 impl Linearisation {
+    /// `self` with the starts of the pairs `(i, j)` kept apart along the unit directions
+    /// given (of `p_i - p_j`).
+    pub fn with_starts_apart(&self, sides: &[(usize, usize, Point)]) -> Linearisation {
+        let mut out = self.clone();
+        for &(i, j, normal) in sides {
+            if !out.cuts.iter().any(|c| (c.i, c.j, c.station) == (i, j, 0)) {
+                out.cuts.push(Cut {
+                    i,
+                    j,
+                    station: 0,
+                    normal,
+                });
+            }
+        }
+        out
+    }
+
     /// Whether nothing non-convex was linearised: the solve it came from is a true optimum.
     pub fn is_convex(&self) -> bool {
         self.cuts.is_empty() && self.scale_dir.is_none()
@@ -1151,12 +1168,57 @@ fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous, fixed: &[usize
 /// then least time.
 pub fn solve(inst: &Instance, choice: &Choice) -> Result<Continuous, ContinuousFailure> {
     let (error_sq, state) = min_error(inst, choice)?;
-    min_time(inst, choice, error_sq, state)
+    min_time_apart(inst, choice, error_sq, state, None)?
+        .ok_or_else(|| ContinuousFailure::Solver("cut off without a cutoff".into()))
+}
+
+/// Largest swarm whose time solves are tried again from the bound's sides for close starts
+/// ([`min_time_apart`]).
+const APART_UP_TO: usize = 12;
+
+/// [`min_time_within`], and for an exact plan of up to [`APART_UP_TO`] robots with designed
+/// starts also linearised on the sides on which the duration bound's search over start
+/// distances keeps close starts apart ([`bound::start_sides`]), when the first is infeasible
+/// or more than 0.1 % above that search's value: the better of the two. The first solve's own
+/// sides come from its first solution and can be the wrong ones in a narrow start region.
+pub fn min_time_apart(
+    inst: &Instance,
+    choice: &Choice,
+    error_sq: f64,
+    state: Linearisation,
+    cutoff: Option<f64>,
+) -> Result<Option<Continuous>, ContinuousFailure> {
+    let first = min_time_within(inst, choice, error_sq, state.clone(), cutoff);
+    let designed = inst.slots.iter().any(|s| s.start.is_none());
+    if error_sq > EXACT_ERROR_SQ || !designed || inst.n() > APART_UP_TO || matches!(first, Ok(None))
+    {
+        return first;
+    }
+    let Some((value, sides)) = super::bound::start_sides(inst, choice) else {
+        return first;
+    };
+    let near = |t: &Continuous| t.time_steps <= value * (1.0 + 1e-3) + 1e-9;
+    if sides.is_empty() || first.as_ref().is_ok_and(|t| t.as_ref().is_some_and(near)) {
+        return first;
+    }
+    let seeded = min_time_within(
+        inst,
+        choice,
+        error_sq,
+        state.with_starts_apart(&sides),
+        cutoff,
+    );
+    match (first, seeded) {
+        (Ok(Some(a)), Ok(Some(b))) if b.time_steps < a.time_steps => Ok(Some(b)),
+        (Ok(Some(a)), _) => Ok(Some(a)),
+        (_, Ok(Some(b))) => Ok(Some(b)),
+        (first, _) => first,
+    }
 }
 
 /// [`solve`], or `None` when `choice` is proven no [`better`] than `incumbent`: its least
 /// error is worse (no time solve then), or its error ties and its time is cut off at the
-/// incumbent's ([`min_time_within`]).
+/// incumbent's ([`min_time_apart`]).
 pub fn solve_against(
     inst: &Instance,
     choice: &Choice,
@@ -1168,5 +1230,5 @@ pub fn solve_against(
         return Ok(None);
     }
     let cutoff = (error_sq >= incumbent.error_sq - tol).then_some(incumbent.time_steps);
-    min_time_within(inst, choice, error_sq, state, cutoff)
+    min_time_apart(inst, choice, error_sq, state, cutoff)
 }

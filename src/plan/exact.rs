@@ -202,7 +202,7 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
         }
         // Choices proven slower than the best `keep + 1` found are cut off.
         let cutoff = (kept.len() > keep).then(|| kept[keep]);
-        let timed = match continuous::min_time_within(inst, c, bound, state.clone(), cutoff) {
+        let timed = match continuous::min_time_apart(inst, c, bound, state.clone(), cutoff) {
             Ok(None) => continue,
             Ok(Some(sol)) => Ok(sol),
             Err(e) => Err(e),
@@ -467,6 +467,40 @@ mod tests {
         assert!(
             checked > 0,
             "some choice's first solve passes half its time"
+        );
+    }
+
+    #[test]
+    fn the_bounds_sides_for_close_starts_lead_the_continuous_solve_to_a_better_optimum() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/hexagon.toml");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let inst = Instance::new(&crate::input::parse_problem(&path, &text).unwrap());
+        let (choices, _) = all_choices(&inst, 1_000);
+        let (mut better, mut rescued) = (0, 0);
+        for c in &choices {
+            let Some((value, sides)) = bound::start_sides(&inst, c) else {
+                continue;
+            };
+            let Ok((e, state)) = continuous::min_error(&inst, c) else {
+                continue;
+            };
+            let plain = min_time(&inst, c, e, state.clone());
+            let seeded = min_time(&inst, c, e, state.with_starts_apart(&sides));
+            if let Ok(seeded) = &seeded {
+                // The bound program with the starts kept apart stays below the solve.
+                assert!(value <= seeded.time_steps * (1.0 + 1e-6) + 1e-9);
+            }
+            match (plain, seeded) {
+                (Ok(p), Ok(s)) if s.time_steps < p.time_steps - 1e-6 => better += 1,
+                (Err(_), Ok(_)) => rescued += 1,
+                _ => {}
+            }
+        }
+        // In the start band the solve's own first sides leave some choices infeasible and
+        // others at a worse optimum.
+        assert!(
+            better > 0 && rescued > 0,
+            "better {better}, rescued {rescued}"
         );
     }
 }
