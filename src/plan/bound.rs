@@ -601,9 +601,9 @@ pub type Sides = Vec<(usize, usize, Point)>;
 /// bound's global choice of sides rather than from its own first solution's.
 pub fn start_sides(inst: &Instance, choice: &Choice) -> Option<(f64, Sides)> {
     let part = choice.part();
-    let root = solve(inst, part, 0.0, Goal::Relaxed).ok()?;
-    let goal = Goal::Relaxed;
-    kept_apart(inst, part, 0.0, goal, root, f64::INFINITY, SIDES_SOLVES).ok()
+    let (goal, all) = (Goal::Relaxed, f64::INFINITY);
+    let root = solve(inst, part, 0.0, goal).ok()?;
+    kept_apart(inst, part, 0.0, goal, root, all, SIDES_SOLVES).ok()
 }
 
 /// A choice's (or piece's) least `|A| / sin(theta_max / 2) + |B|` (steps) and `|B|` there.
@@ -658,8 +658,7 @@ fn kept_apart(
     enough: f64,
     max_solves: usize,
 ) -> Result<(f64, Sides), BoundFailure> {
-    // The minimum distance as verification applies it, less the solver's slack.
-    let d = inst.limits.min_distance_mm * (1.0 - 1e-9) - 1e-9;
+    let d = kept_distance(inst);
     let n = inst.n();
     let pairs: Vec<(usize, usize)> = (0..n)
         .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
@@ -748,6 +747,29 @@ fn split(apart: &[Apart], i: usize, j: usize, towards_deg: f64) -> Vec<Apart> {
     }
 }
 
+/// A vector `v` (`dot(x, y)` its linear form `x v_x + y v_y`) in the sector of directions
+/// from `from_deg` to `to_deg` (narrower than 180 degrees) with `|v| >= radius`, relaxed to
+/// `cross(u1, v) >= 0`, `cross(v, u2) >= 0` and `v . mid >= radius cos(w / 2)`.
+fn in_sector(
+    prog: &mut Program,
+    dot: impl Fn(f64, f64) -> Linear,
+    from_deg: f64,
+    to_deg: f64,
+    radius: f64,
+) {
+    let (u1, u2) = (heading_vector(from_deg), heading_vector(to_deg));
+    let mid = heading_vector(0.5 * (from_deg + to_deg));
+    let half_width = 0.5 * (to_deg - from_deg).to_radians();
+    prog.ge(dot(-u1.y, u1.x), 0.0);
+    prog.ge(dot(u2.y, -u2.x), 0.0);
+    prog.ge(dot(mid.x, mid.y), radius * half_width.cos());
+}
+
+/// The minimum distance between robots as verification applies it, less the solver's slack.
+fn kept_distance(inst: &Instance) -> f64 {
+    inst.limits.min_distance_mm * (1.0 - 1e-9) - 1e-9
+}
+
 /// One bound program: variables A, |A|, B, |B|, centre, pose, starts, errors; the pairs in
 /// `apart` kept within their sectors.
 fn solve_region(
@@ -825,34 +847,20 @@ fn solve_region(
     prog.bound(c + 1, inst.centre.y.min, inst.centre.y.max);
     pose_bounds(inst, &mut prog, m);
     if let Some(sector) = part.sector {
-        let (u1, u2) = (
-            heading_vector(sector.from_deg),
-            heading_vector(sector.to_deg),
-        );
-        let mid = heading_vector(0.5 * (sector.from_deg + sector.to_deg));
-        let half_width = 0.5 * (sector.to_deg - sector.from_deg).to_radians();
-        // cross(u1, m) >= 0, cross(m, u2) >= 0 and m . mid >= r cos(w / 2).
-        prog.ge(vec![(m, -u1.y), (m + 1, u1.x)], 0.0);
-        prog.ge(vec![(m, u2.y), (m + 1, -u2.x)], 0.0);
-        prog.ge(
-            vec![(m, mid.x), (m + 1, mid.y)],
-            min_radius(inst) * half_width.cos(),
+        let pose = |x: f64, y: f64| -> Linear { vec![(m, x), (m + 1, y)] };
+        in_sector(
+            &mut prog,
+            pose,
+            sector.from_deg,
+            sector.to_deg,
+            min_radius(inst),
         );
     }
-    let d = inst.limits.min_distance_mm * (1.0 - 1e-9) - 1e-9;
+    let d = kept_distance(inst);
     for sector in apart {
-        let (u1, u2) = (
-            heading_vector(sector.from_deg),
-            heading_vector(sector.to_deg),
-        );
-        let mid = heading_vector(0.5 * (sector.from_deg + sector.to_deg));
-        let half_width = 0.5 * (sector.to_deg - sector.from_deg).to_radians();
         let (pi, pj) = (p + 2 * sector.i, p + 2 * sector.j);
         let v = |x: f64, y: f64| -> Linear { vec![(pi, x), (pi + 1, y), (pj, -x), (pj + 1, -y)] };
-        // cross(u1, v) >= 0, cross(v, u2) >= 0 and v . mid >= d cos(w / 2).
-        prog.ge(v(-u1.y, u1.x), 0.0);
-        prog.ge(v(u2.y, -u2.x), 0.0);
-        prog.ge(v(mid.x, mid.y), d * half_width.cos());
+        in_sector(&mut prog, v, sector.from_deg, sector.to_deg, d);
     }
     let sol = prog.solve_with(&inst.solver_settings());
     match sol.status {
