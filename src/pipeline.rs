@@ -3,7 +3,8 @@
 //! objective, bound and gap.
 
 use crate::field;
-use crate::plan::instance::Instance;
+use crate::geometry::Point;
+use crate::plan::instance::{zigzag, Instance};
 use crate::plan::synthesis::SplitOrder;
 use crate::plan::{
     build_plan, compact, continuous, precheck, Candidate, Plan, PlanError, Planner,
@@ -362,7 +363,8 @@ const FITS_PER_STEP: usize = 3;
 /// Shorten a plan's schedule with the same (A, B) where a shorter one passes verification and
 /// the coils' limits (turns give way to aiming pivot steps, surplus tumbles and steps go):
 /// first fitting (A, B) alone; where verification refused what that found, again from its
-/// result with the robots' distances and walls in the fit (up to [`compact::MAX_ROOM_WORK`]).
+/// result with the robots' distances and walls in the fit (up to [`compact::MAX_ROOM_WORK`]):
+/// at primitive ends, and where that is refused too, along the primitives.
 fn shorten(
     problem: &Problem,
     plan: &mut Plan,
@@ -381,10 +383,22 @@ fn shorten(
     let starts = plan.starts.clone();
     let seps: Vec<f64> = plan.robots.iter().map(|r| r.primary_separation()).collect();
     let tumbles: Vec<f64> = plan.robots.iter().map(|r| r.tumble_length).collect();
-    let half = plan
+    let at_rest = plan
         .robots
         .iter()
         .map(|r| Instance::rest_limit(problem.workspace, r))
+        .collect();
+    let moving = plan
+        .robots
+        .iter()
+        .map(|r| {
+            let margin =
+                Instance::reach(r) + r.primary_separation() * zigzag(problem.limits.sweep_max_deg);
+            Point::new(
+                problem.workspace.width / 2.0 - margin,
+                problem.workspace.height / 2.0 - margin,
+            )
+        })
         .collect();
     let plain = compact::Goal {
         a: plan.a,
@@ -395,16 +409,19 @@ fn shorten(
         step_s: 1.0 / rate,
         room: None,
     };
-    let with_room = compact::Goal {
+    let room = |half, along_primitives| compact::Goal {
         room: Some(compact::Room {
             starts: &starts,
             seps: &seps,
             tumbles: &tumbles,
             min_distance_mm: problem.limits.min_distance_mm,
             half,
+            along_primitives,
         }),
         ..plain.clone()
     };
+    // The limits at primitive ends first (the least they can be), then along the primitives.
+    let rooms = [room(at_rest, false), room(moving, true)];
     let settings = field::FieldSettings::from_limits(&problem.limits);
     let start = plan.start_state();
     let mut accept = |s: &crate::motion::Schedule| {
@@ -435,12 +452,15 @@ fn shorten(
     }
     let n = plan.robots.len();
     let pair_work = plan.schedule.len() * n * n.saturating_sub(1) / 2;
-    if cut_by_refusals && pair_work <= compact::MAX_ROOM_WORK {
+    for with_room in &rooms {
+        if !cut_by_refusals || pair_work > compact::MAX_ROOM_WORK {
+            break;
+        }
         let from = best.as_ref().unwrap_or(&plan.schedule);
         let order = compact::Order::DropsFirst;
-        if let Some(s) =
-            compact::shorten(&with_room, from, order, fits, cache, deadline, &mut accept).schedule
-        {
+        let found = compact::shorten(with_room, from, order, fits, cache, deadline, &mut accept);
+        cut_by_refusals = found.cut_by_refusals;
+        if let Some(s) = found.schedule {
             best = Some(s);
         }
     }

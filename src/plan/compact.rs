@@ -50,9 +50,36 @@ pub struct Room<'a> {
     pub tumbles: &'a [f64],
     /// Centre distance each pair of robots keeps, mm.
     pub min_distance_mm: f64,
-    /// Largest |x| and |y| of each robot's centre at rest: the workspace shrunk by half the
-    /// footprint's narrower side (never stricter than verification, which decides).
+    /// Largest |x| and |y| of each robot's centre at every primitive's end. Verification
+    /// decides: half the footprint's narrower side from the walls holds at rest, its reach
+    /// and a pivot step's sagitta hold along every primitive too.
     pub half: Vec<Point>,
+    /// Whether each pair keeps [`Room::pair_distance`] at primitive ends, so that it keeps
+    /// `min_distance_mm` along the primitives too (else `min_distance_mm` at the ends only).
+    pub along_primitives: bool,
+}
+
+impl Room<'_> {
+    /// Centre distance robots `i` and `j` keep at every primitive's end so that they keep
+    /// [`Room::min_distance_mm`] along each primitive between (mm). Their difference moves
+    /// along an arc of radius |s_i - s_j| / 2 through at most `sweep_max_deg` in a pivot step
+    /// (a chord L = |s_i - s_j| sin(theta / 2) and a sagitta), and along a segment of length
+    /// |t_i - t_j| in a tumble; a segment whose ends are d' from a point comes no nearer it
+    /// than sqrt(d'^2 - L^2 / 4).
+    pub fn pair_distance(&self, i: usize, j: usize, sweep_max_deg: f64) -> f64 {
+        let d = self.min_distance_mm;
+        if !self.along_primitives {
+            return d;
+        }
+        let (ds, dt) = (
+            (self.seps[i] - self.seps[j]).abs(),
+            (self.tumbles[i] - self.tumbles[j]).abs(),
+        );
+        let half_sweep = (0.5 * sweep_max_deg).to_radians();
+        let sagitta = 0.5 * ds * (1.0 - half_sweep.cos());
+        let pivot = (d + sagitta).hypot(0.5 * ds * half_sweep.sin());
+        pivot.max(d.hypot(0.5 * dt))
+    }
 }
 
 /// Room (mm) the fit keeps beyond each distance and wall limit.
@@ -227,7 +254,9 @@ impl ShapeFit<'_> {
                 weighted_k[k] += w[c] * (p1[k + 1][c] + p0[k + 1][c]);
             }
         };
-        let need = room.min_distance_mm + ROOM_SLACK_MM;
+        let need: Vec<f64> = (0..n * n)
+            .map(|ij| room.pair_distance(ij / n, ij % n, self.goal.sweep_max_deg) + ROOM_SLACK_MM)
+            .collect();
         let mut at = vec![Point::zeros(); n];
         for (k, &(a, b)) in stations.iter().enumerate() {
             for (i, p) in at.iter_mut().enumerate() {
@@ -252,6 +281,7 @@ impl ShapeFit<'_> {
                         continue;
                     }
                     let d = p - q;
+                    let need = need[i * n + j];
                     if d.norm_squared() >= need * need {
                         continue;
                     }
@@ -605,6 +635,7 @@ fn fit_key(prims: &[Prim], z0: &[f64], goal: &Goal) -> Vec<u64> {
         key.extend(points.flat_map(|p| [p.x.to_bits(), p.y.to_bits()]));
         key.extend(room.seps.iter().chain(room.tumbles).map(|v| v.to_bits()));
         key.push(room.min_distance_mm.to_bits());
+        key.push(room.along_primitives as u64);
     }
     key
 }
@@ -880,6 +911,58 @@ mod tests {
     }
 
     #[test]
+    fn pairs_apart_by_the_pair_distance_at_both_ends_stay_apart_along_the_primitive() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let sweep_max = 40.0;
+        let (mut pivots, mut tumbles_checked) = (0, 0);
+        for _ in 0..4000 {
+            let seps = [3.0, 5.0, 7.0, 9.0];
+            let (si, sj) = (seps[rng.gen_range(0..4)], seps[rng.gen_range(0..4)]);
+            let (ti, tj) = if rng.gen_bool(0.5) {
+                (10.0, 10.0)
+            } else {
+                (si, sj)
+            };
+            let starts = [Point::zeros(), Point::zeros()];
+            let room = Room {
+                starts: &starts,
+                seps: &[si, sj],
+                tumbles: &[ti, tj],
+                min_distance_mm: 11.0,
+                half: vec![Point::new(60.0, 60.0); 2],
+                along_primitives: true,
+            };
+            let need = room.pair_distance(0, 1, sweep_max);
+            let psi: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
+            let u = |a: f64| Point::new(a.cos(), a.sin());
+            let dir = rng.gen_range(0.0..std::f64::consts::TAU);
+            let q0 = need * (1.0 + rng.gen_range(0.0..0.01)) * u(dir);
+            // q = p_i - p_j along the primitive, at 400 samples.
+            let path: Vec<Point> = if rng.gen_bool(0.5) {
+                pivots += 1;
+                let end = if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+                let theta = rng.gen_range(-sweep_max..sweep_max).to_radians();
+                let c = q0 - end * 0.5 * (si - sj) * u(psi);
+                (0..=400)
+                    .map(|k| c + end * 0.5 * (si - sj) * u(psi + theta * k as f64 / 400.0))
+                    .collect()
+            } else {
+                tumbles_checked += 1;
+                let sense = if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+                (0..=400)
+                    .map(|k| q0 + sense * (ti - tj) * (k as f64 / 400.0) * u(psi))
+                    .collect()
+            };
+            if path.last().is_some_and(|q| q.norm() >= need) {
+                let least = path.iter().map(|q| q.norm()).fold(f64::INFINITY, f64::min);
+                assert!(least >= 11.0 - 1e-9, "{si} {sj} {ti} {tj}: {least}");
+            }
+        }
+        assert!(pivots > 1000 && tumbles_checked > 1000);
+    }
+
+    #[test]
     fn the_gradient_matches_finite_differences_with_robots_to_keep_apart() {
         let mut s = Schedule::new();
         s.push(Primitive::Turn { angle_deg: 30.0 }, 0.5);
@@ -910,6 +993,7 @@ mod tests {
                 seps: &seps,
                 tumbles: &tumbles,
                 min_distance_mm: 12.0,
+                along_primitives: true,
                 half: vec![
                     Point::new(55.0, 55.0),
                     Point::new(55.0, 55.0),
