@@ -432,7 +432,7 @@ fn shorten(
     let fits = FITS_PER_STEP * plan.schedule.len();
     // Both move orders (the search is greedy, and either can end shorter); the shorter wins.
     let mut best: Option<crate::motion::Schedule> = None;
-    let mut cut_by_refusals = false;
+    let mut refused = false;
     for order in [compact::Order::DropsFirst, compact::Order::MergesFirst] {
         let found = compact::shorten(
             &plain,
@@ -443,7 +443,7 @@ fn shorten(
             deadline,
             &mut accept,
         );
-        cut_by_refusals |= found.cut_by_refusals;
+        refused |= found.refused;
         if let Some(s) = found.schedule {
             if best.as_ref().is_none_or(|b| s.len() < b.len()) {
                 best = Some(s);
@@ -453,13 +453,13 @@ fn shorten(
     let n = plan.robots.len();
     let pair_work = plan.schedule.len() * n * n.saturating_sub(1) / 2;
     for with_room in &rooms {
-        if !cut_by_refusals || pair_work > compact::MAX_ROOM_WORK {
+        if !refused || pair_work > compact::MAX_ROOM_WORK {
             break;
         }
         let from = best.as_ref().unwrap_or(&plan.schedule);
         let order = compact::Order::DropsFirst;
         let found = compact::shorten(with_room, from, order, fits, cache, deadline, &mut accept);
-        cut_by_refusals = found.cut_by_refusals;
+        refused = found.refused;
         if let Some(s) = found.schedule {
             best = Some(s);
         }

@@ -746,7 +746,7 @@ pub fn shorten(
 ) -> Shortened {
     let mut out = Shortened {
         schedule: None,
-        cut_by_refusals: false,
+        refused: false,
     };
     if schedule.len() > MAX_PRIMITIVES {
         return out;
@@ -756,7 +756,6 @@ pub fn shorten(
     'rounds: loop {
         for (p, v) in shorter(&prims, &z, goal, order) {
             if fits >= max_fits || refused >= MAX_REFUSED {
-                out.cut_by_refusals = refused >= MAX_REFUSED;
                 break 'rounds;
             }
             if deadline.is_some_and(|d| std::time::Instant::now() >= d) {
@@ -771,6 +770,7 @@ pub fn shorten(
                     continue 'rounds;
                 }
                 refused += 1;
+                out.refused = true;
             }
         }
         break;
@@ -783,9 +783,9 @@ pub fn shorten(
 pub struct Shortened {
     /// The shortest accepted schedule, if one is shorter than the given one.
     pub schedule: Option<Schedule>,
-    /// Whether the search stopped because [`MAX_REFUSED`] schedules were refused (a search
-    /// with a [`Room`] may do better).
-    pub cut_by_refusals: bool,
+    /// Whether `accept` refused a schedule that fitted (a search with a [`Room`] may do
+    /// better).
+    pub refused: bool,
 }
 
 #[cfg(test)]
