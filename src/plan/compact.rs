@@ -444,6 +444,25 @@ fn unzip(items: Vec<Item>) -> (Vec<Prim>, Vec<f64>) {
     (items.into_iter().map(|i| i.0).collect(), z)
 }
 
+/// The shape `all` with its turn at `turn` replaced by `moved`, the steps `a..b` of one of
+/// its walks as they will be.
+fn moved_to_turn(
+    all: &[Item],
+    turn: usize,
+    (a, b): (usize, usize),
+    moved: impl Iterator<Item = Item> + Clone,
+) -> (Vec<Prim>, Vec<f64>) {
+    let mut v = Vec::with_capacity(all.len() - 1);
+    for (k, item) in all.iter().enumerate() {
+        if k == turn {
+            v.extend(moved.clone());
+        } else if !(a..b).contains(&k) {
+            v.push(*item);
+        }
+    }
+    unzip(v)
+}
+
 /// Longest run of pivot steps moved in place of a turn.
 const MAX_MOVED_STEPS: usize = 6;
 
@@ -451,8 +470,10 @@ const MAX_MOVED_STEPS: usize = 6;
 /// start): without one of its turns, without the last tumble of one of its runs, or without
 /// the last pivot step of one of its walks; with a turn merged into the sweep of the pivot
 /// step beside it, or spread over the whole run of pivot steps beside it; then with a turn
-/// replaced by up to [`MAX_MOVED_STEPS`] pivot steps moved from the start or the end of a
-/// walk (as they were, or with ends or sweep signs swapped), so that they aim what follows.
+/// replaced by pivot steps moved from the start or the end of a walk that all turn the
+/// heading its way, as many as its angle needs; then by up to [`MAX_MOVED_STEPS`] pivot steps
+/// moved from a walk as they were, or with ends or sweep signs swapped, so that they aim what
+/// follows.
 fn shorter(prims: &[Prim], z: &[f64], goal: &Goal, order: Order) -> Vec<(Vec<Prim>, Vec<f64>)> {
     let all = items(prims, z);
     let is_turn = |j: usize| matches!(prims[j], Prim::Turn);
@@ -541,6 +562,31 @@ fn shorter(prims: &[Prim], z: &[f64], goal: &Goal, order: Order) -> Vec<(Vec<Pri
             j += 1;
         }
     }
+    // A turn of delta replaced by k = ceil(|delta| / theta_max) pivot steps from the start or
+    // the end of a walk, each turning the heading by delta / k the same way (a heading no
+    // alternating run of steps reaches).
+    for turn in (0..prims.len()).filter(|&j| is_turn(j)) {
+        let delta = all[turn].1.unwrap_or(0.0);
+        let delta =
+            (delta + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        let k = (delta.abs() / hi).ceil().max(1.0) as usize;
+        let sweep = (delta.abs() / k as f64).clamp(lo, hi);
+        let x = if half > 0.0 {
+            ((sweep - mid) / half).clamp(-1.0, 1.0).asin()
+        } else {
+            0.0
+        };
+        let sign = if delta < 0.0 { -1.0 } else { 1.0 };
+        for &(from, to) in walks.iter().filter(|&&(from, to)| to - from >= k) {
+            for (a, b) in [(from, from + k), (to - k, to)] {
+                let aiming = all[a..b].iter().map(|&(p, _)| match p {
+                    Prim::Pivot { end, .. } => (Prim::Pivot { end, sign }, Some(x)),
+                    other => (other, None),
+                });
+                out.push(moved_to_turn(&all, turn, (a, b), aiming));
+            }
+        }
+    }
     for turn in (0..prims.len()).filter(|&j| is_turn(j)) {
         for &(from, to) in &walks {
             for len in 1..=(to - from).min(MAX_MOVED_STEPS) {
@@ -564,15 +610,7 @@ fn shorter(prims: &[Prim], z: &[f64], goal: &Goal, order: Order) -> Vec<(Vec<Pri
                             ),
                             other => (other, z),
                         });
-                        let mut v = Vec::with_capacity(all.len() - 1);
-                        for (k, item) in all.iter().enumerate() {
-                            if k == turn {
-                                v.extend(moved.clone());
-                            } else if !(a..b).contains(&k) {
-                                v.push(*item);
-                            }
-                        }
-                        out.push(unzip(v));
+                        out.push(moved_to_turn(&all, turn, (a, b), moved));
                     }
                 }
             }
@@ -877,6 +915,52 @@ mod tests {
         let (fa, fb) = replay(&short, 0.0);
         assert!((fa - a).norm() < 1e-9 && (fb - b).norm() < 1e-9);
         for step in &short.steps {
+            if let Primitive::Pivot { sweep_deg, .. } = step.primitive {
+                assert!((10.0 - 1e-9..=40.0 + 1e-9).contains(&sweep_deg.abs()));
+            }
+        }
+    }
+
+    #[test]
+    fn a_turn_wider_than_a_sweep_gives_way_to_steps_that_all_turn_its_way() {
+        // A walk with room in its sweeps, a 75-degree turn, tumbles: no one pivot step turns
+        // the heading by 75 degrees, and an alternating run turns it back and forth.
+        let mut s = Schedule::new();
+        s.push_walk(PivotEnd::S, 25.0, 8, 0.5);
+        s.push(Primitive::Turn { angle_deg: 75.0 }, 0.5);
+        for sense in [
+            TumbleSense::Forward,
+            TumbleSense::Backward,
+            TumbleSense::Forward,
+        ] {
+            s.push(Primitive::Tumble { sense }, 0.5);
+        }
+        let (a, b) = replay(&s, 0.0);
+        let goal = plain_goal(a, b);
+        let (prims, z) = from_schedule(&s, &goal);
+        let aimed = shorter(&prims, &z, &goal, Order::DropsFirst)
+            .into_iter()
+            .filter(|(p, _)| !p.iter().any(|q| matches!(q, Prim::Turn)))
+            .filter(|(p, v)| {
+                // The two steps before the tumbles start as half the turn each, its way.
+                let steps: Vec<(f64, f64)> = items(p, v)
+                    .into_iter()
+                    .filter_map(|(q, z)| match q {
+                        Prim::Pivot { sign, .. } => Some((sign, 25.0 + 15.0 * z?.sin())),
+                        _ => None,
+                    })
+                    .collect();
+                steps.len() == 8
+                    && steps[6..]
+                        .iter()
+                        .all(|&(sign, sweep)| sign > 0.0 && (sweep - 37.5).abs() < 1e-9)
+            })
+            .find_map(|(p, v)| refit(&p, v, &goal, false).map(|v| schedule_of(&p, &v, &goal)))
+            .expect("aiming steps in place of the turn fit");
+        assert_eq!(aimed.len(), s.len() - 1);
+        let (fa, fb) = replay(&aimed, 0.0);
+        assert!((fa - a).norm() < 1e-9 && (fb - b).norm() < 1e-9);
+        for step in &aimed.steps {
             if let Primitive::Pivot { sweep_deg, .. } = step.primitive {
                 assert!((10.0 - 1e-9..=40.0 + 1e-9).contains(&sweep_deg.abs()));
             }
