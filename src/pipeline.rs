@@ -271,7 +271,11 @@ fn solve_with_room(
         // The best few (of the planner's own options; of the variants, the best), shortened
         // where a shorter schedule with the same (A, B) verifies; each plan once, as both ways
         // of splitting often make the same one.
-        let few = if !second { planner.shortened() } else { 1 };
+        let few = if !second {
+            planner.shortened(inst.n())
+        } else {
+            1
+        };
         let mut todo = Vec::with_capacity(few);
         for (at, (_, report)) in ranked.iter().enumerate().take(few) {
             let key = report

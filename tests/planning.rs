@@ -568,3 +568,31 @@ fn relaxed_takes_choices_in_bound_order_when_every_rounding_fails() {
     let (r, e) = (relaxed.continuous.time_steps, exact.continuous.time_steps);
     assert!(r <= e * 1.05 + 1e-9, "relaxed {r} vs exact {e}");
 }
+
+#[test]
+fn relaxed_makes_its_close_choices_in_whole_steps_as_exact_does() {
+    // Designed instances 21 (three robots) and 4 (four) of the comparison run: relaxed's
+    // least continuous time needs one step more in whole steps than a choice one exchange of
+    // kinds or vertices away (on instance 21, two robots' separations 3 and 5 swapped),
+    // which exact finds among its runners-up.
+    use magswarm::generate::{generate, InstanceKind};
+    for (n, seed) in [(3, 21), (4, 4)] {
+        let problem = generate(InstanceKind::Designed, n, seed).unwrap();
+        let relaxed = pipeline::solve(&problem, &plan::relaxed::Relaxed::default());
+        let exact = pipeline::solve(&problem, &plan::exact::Exact::default());
+        assert_eq!(relaxed.status, Status::Solved, "{n} {seed}");
+        assert!(
+            relaxed.steps() <= exact.steps(),
+            "{n} {seed}: relaxed {} vs exact {} steps",
+            relaxed.steps(),
+            exact.steps()
+        );
+        // Without its neighbours as runners-up, relaxed stays a step longer.
+        let alone = plan::relaxed::Relaxed {
+            best_first_up_to: 0,
+            ..Default::default()
+        };
+        let alone = pipeline::solve(&problem, &alone);
+        assert!(alone.steps() > exact.steps(), "{n} {seed}");
+    }
+}

@@ -348,7 +348,7 @@ impl Planner for Exact {
     }
 
     /// Every runner-up: shortening can reorder them.
-    fn shortened(&self) -> usize {
+    fn shortened(&self, _n: usize) -> usize {
         1 + self.runners_up
     }
 

@@ -147,8 +147,8 @@ impl Planner for Maneuver {
         "maneuver"
     }
 
-    fn shortened(&self) -> usize {
-        self.inner.shortened()
+    fn shortened(&self, n: usize) -> usize {
+        self.inner.shortened(n)
     }
 
     fn whole_step_variants(&self) -> Option<usize> {

@@ -95,8 +95,9 @@ pub trait Planner: Sync {
     }
 
     /// How many of the best verified whole-step plans (the choice and its runners-up) the
-    /// pipeline tries to shorten before it picks one; default 1, the best.
-    fn shortened(&self) -> usize {
+    /// pipeline tries to shorten before it picks one, for a swarm of `n` robots; default 1,
+    /// the best.
+    fn shortened(&self, _n: usize) -> usize {
         1
     }
 

@@ -212,6 +212,16 @@ impl Planner for Relaxed {
         Some(self.variants_up_to)
     }
 
+    /// For swarms of up to `best_first_up_to` robots, every runner-up (as `exact`): whole
+    /// steps and shortening can reorder choices whose continuous times are close.
+    fn shortened(&self, n: usize) -> usize {
+        if n <= self.best_first_up_to {
+            1 + self.runners_up
+        } else {
+            1
+        }
+    }
+
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
         if !inst.obstacles.is_empty() {
             return super::maneuver::Maneuver::around(self.clone()).plan(inst);
@@ -357,6 +367,15 @@ impl Planner for Relaxed {
             }
         }
         let exact = sol.error_sq == 0.0;
+        // Small swarms: the exact choice's neighbours become runners-up where they are close
+        // in time (whole steps can make one of them shorter).
+        if exact && n <= self.best_first_up_to && time_left() {
+            for c in neighbours(inst, &choice, &open, assign) {
+                if let Some(s) = evaluate(inst, &c) {
+                    pool.push((c, s));
+                }
+            }
+        }
         if exact && n <= self.best_first_up_to && !closes_gap(&Some((choice.clone(), sol.clone())))
         {
             if let Some(found) = self.best_first(inst, Some(&sol)) {
