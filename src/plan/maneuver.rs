@@ -173,6 +173,8 @@ impl Planner for Maneuver {
         };
         if inst.obstacles.is_empty() {
             let sol = continuous::solve(inst, &base)?;
+            // The inner planner's runners-up, to be made in whole steps as its own are.
+            let alternatives = inner.map(|c| c.alternatives).unwrap_or_default();
             return Ok(Candidate {
                 choice: base,
                 continuous: sol,
@@ -180,7 +182,7 @@ impl Planner for Maneuver {
                 error_bound: None,
                 exhaustive: false,
                 notes: Vec::new(),
-                alternatives: Vec::new(),
+                alternatives,
                 stop: Default::default(),
             });
         }
