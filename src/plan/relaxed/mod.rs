@@ -59,8 +59,9 @@ pub struct Relaxed {
     pub variants_up_to: usize,
     /// Largest swarm whose exact plan, when it is still more than `gap_tolerance` above the
     /// relaxation's bound after the search, is checked against the other choices in the
-    /// order of their own bound programs (as `exact` takes them) until their bounds pass it.
-    /// Default 6.
+    /// order of their own bound programs (as `exact` takes them) until their bounds pass it;
+    /// and whose exact choice's neighbours are runners-up, every runner-up made in whole
+    /// steps and shortened. Default 6.
     pub best_first_up_to: usize,
     /// Most choices that check lists (the first of `exact`'s list). Default 20,000.
     pub best_first_choices: usize,
@@ -367,8 +368,8 @@ impl Planner for Relaxed {
             }
         }
         let exact = sol.error_sq == 0.0;
-        // Small swarms: the exact choice's neighbours become runners-up where they are close
-        // in time (whole steps can make one of them shorter).
+        // Small swarms: the exact choice's neighbours join the pool of runners-up (the best by
+        // time are made in whole steps, which can make one of them shorter).
         if exact && n <= self.best_first_up_to && time_left() {
             for c in neighbours(inst, &choice, &open, assign) {
                 if let Some(s) = evaluate(inst, &c) {
