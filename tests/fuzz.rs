@@ -14,6 +14,7 @@
 use crate::util::{root, Dir};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// Mutants read by the default run.
@@ -297,6 +298,7 @@ fn run(mutants: usize, solves: usize, seed: u64) -> Tally {
     let seeds = seeds();
     let mut rng = StdRng::seed_from_u64(seed);
     let mut tally = Tally::default();
+    let mut to_solve = Vec::with_capacity(solves);
     for k in 0..mutants {
         let (name, text) = pick(&mut rng, &seeds);
         let mut m = text.clone();
@@ -345,42 +347,52 @@ fn run(mutants: usize, solves: usize, seed: u64) -> Tally {
             continue;
         }
         tally.solved_batches += 1;
-        let dir = Dir::new();
-        let input = dir.write(&file, &m);
-        let settings = magswarm::batch::Settings {
-            planners: magswarm::plan::PLANNERS
-                .iter()
-                .map(|p| p.to_string())
-                .collect(),
-            out: Some(dir.path().join("out")),
-            jobs: 1,
-            ..Default::default()
-        };
-        let batch = magswarm::batch::solve(&[input], &settings, &|| {})
-            .unwrap_or_else(|e| panic!("batch of mutant {k}: {e}\n{m}"));
-        for o in &batch.outcomes {
-            assert!(
-                !o.row.reason.contains("panicked"),
-                "mutant {k} [{}]: {}\n{m}",
-                o.row.planner,
-                o.row.reason
-            );
-            assert!(
-                o.export_error.is_none(),
-                "mutant {k}: {:?}\n{m}",
-                o.export_error
-            );
-        }
-        csvs_are_finite(&dir.path().join("out")).unwrap_or_else(|e| panic!("mutant {k}: {e}\n{m}"));
-        for f in dir.files() {
-            assert!(
-                f.starts_with("out") || f == Path::new(&file),
-                "mutant {k} wrote {} outside out/\n{m}",
-                f.display()
-            );
-        }
+        to_solve.push((k, file, m));
     }
+    // Solved in parallel: each mutant in its own folder, one thread per batch.
+    to_solve
+        .par_iter()
+        .for_each(|(k, file, m)| solve_one(*k, file, m));
     tally
+}
+
+/// Solve mutant `k` (read from `file`, text `m`) with every planner in a folder of its own;
+/// asserted: no panic, no export error, finite CSVs, nothing written outside `out/`.
+fn solve_one(k: usize, file: &str, m: &str) {
+    let dir = Dir::new();
+    let input = dir.write(file, m);
+    let settings = magswarm::batch::Settings {
+        planners: magswarm::plan::PLANNERS
+            .iter()
+            .map(|p| p.to_string())
+            .collect(),
+        out: Some(dir.path().join("out")),
+        jobs: 1,
+        ..Default::default()
+    };
+    let batch = magswarm::batch::solve(&[input], &settings, &|| {})
+        .unwrap_or_else(|e| panic!("batch of mutant {k}: {e}\n{m}"));
+    for o in &batch.outcomes {
+        assert!(
+            !o.row.reason.contains("panicked"),
+            "mutant {k} [{}]: {}\n{m}",
+            o.row.planner,
+            o.row.reason
+        );
+        assert!(
+            o.export_error.is_none(),
+            "mutant {k}: {:?}\n{m}",
+            o.export_error
+        );
+    }
+    csvs_are_finite(&dir.path().join("out")).unwrap_or_else(|e| panic!("mutant {k}: {e}\n{m}"));
+    for f in dir.files() {
+        assert!(
+            f.starts_with("out") || f == Path::new(file),
+            "mutant {k} wrote {} outside out/\n{m}",
+            f.display()
+        );
+    }
 }
 
 #[test]
