@@ -286,7 +286,9 @@ fn solve_with_room(
                 continue;
             }
             tried.extend(key);
-            if report.status.verified() {
+            // Shortening keeps the error, so a plan the best outranks by it cannot win.
+            let may_win = outranks(&ranked[0].1, report) != Some(true);
+            if report.status.verified() && may_win {
                 todo.push(at);
             }
         }
@@ -336,6 +338,12 @@ fn solve_with_room(
 /// then less error (beyond a relative 1e-6, the solver's accuracy) for approximate plans;
 /// then a shorter duration.
 fn better(a: &Report, b: &Report) -> bool {
+    outranks(a, b).unwrap_or_else(|| a.duration_s() < b.duration_s() - 1e-9)
+}
+
+/// Whether `a` is better than `b` before durations are compared (status, then the error of
+/// approximate plans); `None` when they tie there.
+fn outranks(a: &Report, b: &Report) -> Option<bool> {
     let rank = |r: &Report| match r.status {
         Status::Solved => 0,
         Status::Approximate => 1,
@@ -343,7 +351,7 @@ fn better(a: &Report, b: &Report) -> bool {
         _ => 3,
     };
     if rank(a) != rank(b) {
-        return rank(a) < rank(b);
+        return Some(rank(a) < rank(b));
     }
     if a.status == Status::Approximate {
         let (ea, eb) = (
@@ -352,13 +360,13 @@ fn better(a: &Report, b: &Report) -> bool {
         );
         let tol = 1e-6 * eb.abs() + 1e-9;
         if ea < eb - tol {
-            return true;
+            return Some(true);
         }
         if ea > eb + tol {
-            return false;
+            return Some(false);
         }
     }
-    a.duration_s() < b.duration_s() - 1e-9
+    None
 }
 
 /// Refits per plan step of the local search that shortens a plan ([`compact::shorten`]).

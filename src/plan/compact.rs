@@ -80,6 +80,14 @@ impl Room<'_> {
         let pivot = (d + sagitta).hypot(0.5 * ds * half_sweep.sin());
         pivot.max(d.hypot(0.5 * dt))
     }
+
+    /// [`Room::pair_distance`] of every pair, row-major (n x n).
+    fn pair_distances(&self, sweep_max_deg: f64) -> Vec<f64> {
+        let n = self.starts.len();
+        (0..n * n)
+            .map(|ij| self.pair_distance(ij / n, ij % n, sweep_max_deg))
+            .collect()
+    }
 }
 
 /// Room (mm) the fit keeps beyond each distance and wall limit.
@@ -112,6 +120,8 @@ enum Prim {
 struct ShapeFit<'a> {
     prims: &'a [Prim],
     goal: &'a Goal<'a>,
+    /// The room's [`Room::pair_distances`] (empty without a room).
+    need: &'a [f64],
     mid: f64,
     half: f64,
     /// Evaluations left: a line search that stalls on rounding (or meets a non-finite
@@ -254,9 +264,6 @@ impl ShapeFit<'_> {
                 weighted_k[k] += w[c] * (p1[k + 1][c] + p0[k + 1][c]);
             }
         };
-        let need: Vec<f64> = (0..n * n)
-            .map(|ij| room.pair_distance(ij / n, ij % n, self.goal.sweep_max_deg) + ROOM_SLACK_MM)
-            .collect();
         let mut at = vec![Point::zeros(); n];
         for (k, &(a, b)) in stations.iter().enumerate() {
             for (i, p) in at.iter_mut().enumerate() {
@@ -281,7 +288,7 @@ impl ShapeFit<'_> {
                         continue;
                     }
                     let d = p - q;
-                    let need = need[i * n + j];
+                    let need = self.need[i * n + j] + ROOM_SLACK_MM;
                     if d.norm_squared() >= need * need {
                         continue;
                     }
@@ -685,9 +692,15 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal, nearest: bool) -> Option<Vec
         goal.sweep_min_deg.to_radians(),
         goal.sweep_max_deg.to_radians(),
     );
+    let need = goal
+        .room
+        .as_ref()
+        .map(|room| room.pair_distances(goal.sweep_max_deg))
+        .unwrap_or_default();
     let problem = || ShapeFit {
         prims,
         goal,
+        need: &need,
         mid: 0.5 * (lo + hi),
         half: 0.5 * (hi - lo),
         budget: std::cell::Cell::new(MAX_EVALUATIONS),
@@ -1086,9 +1099,11 @@ mod tests {
             }),
         };
         let (prims, z) = from_schedule(&s, &goal);
+        let need = goal.room.as_ref().unwrap().pair_distances(40.0);
         let fit = ShapeFit {
             prims: &prims,
             goal: &goal,
+            need: &need,
             mid: 25f64.to_radians(),
             half: 15f64.to_radians(),
             budget: std::cell::Cell::new(usize::MAX),
