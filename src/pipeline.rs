@@ -369,8 +369,10 @@ fn outranks(a: &Report, b: &Report) -> Option<bool> {
     None
 }
 
-/// Refits per plan step of the local search that shortens a plan ([`compact::shorten`]).
-const FITS_PER_STEP: usize = 3;
+/// Refits per plan step and robot of the local search that shortens a plan
+/// ([`compact::shorten`]): each refit's verification simulates every robot, so smaller swarms
+/// get more refits for the same work (a six-robot plan 3 per step, a two-robot plan 9).
+const FITS_PER_ROBOT_STEP: usize = 18;
 
 /// Shorten a plan's schedule with the same (A, B) where a shorter one passes verification and
 /// the coils' limits (turns give way to aiming pivot steps, surplus tumbles and steps go):
@@ -441,7 +443,7 @@ fn shorten(
             .is_ok_and(|(v, _)| v.passed());
         passed && field::coil_schedule(s, plan.heading_deg, &settings, &problem.coils).is_ok()
     };
-    let fits = FITS_PER_STEP * plan.schedule.len();
+    let fits = FITS_PER_ROBOT_STEP * plan.schedule.len() / plan.robots.len().clamp(1, 6);
     // Both move orders (the search is greedy, and either can end shorter); the shorter wins.
     let mut best: Option<crate::motion::Schedule> = None;
     let mut refused = false;
