@@ -369,10 +369,18 @@ fn outranks(a: &Report, b: &Report) -> Option<bool> {
     None
 }
 
-/// Refits per plan step and robot of the local search that shortens a plan
-/// ([`compact::shorten`]): each refit's verification simulates every robot, so smaller swarms
-/// get more refits for the same work (a six-robot plan 3 per step, a two-robot plan 9).
-const FITS_PER_ROBOT_STEP: usize = 18;
+/// Refits per plan step of the local search that shortens a plan ([`compact::shorten`]), for a
+/// swarm of `n` robots: 9 for two robots, 3 for more. Measured (release, `relaxed` and
+/// `exact`): at 9 two_robots gets 47 -> 45 steps and 2 of 50 generated two-robot problems a
+/// step shorter for +40 % wall time of that set; at 6 three robots get 2 of 50 a step
+/// shorter for +40 % median planning time, so they keep 3.
+fn fits_per_step(n: usize) -> usize {
+    if n <= 2 {
+        9
+    } else {
+        3
+    }
+}
 
 /// Shorten a plan's schedule with the same (A, B) where a shorter one passes verification and
 /// the coils' limits (turns give way to aiming pivot steps, surplus tumbles and steps go):
@@ -443,7 +451,7 @@ fn shorten(
             .is_ok_and(|(v, _)| v.passed());
         passed && field::coil_schedule(s, plan.heading_deg, &settings, &problem.coils).is_ok()
     };
-    let fits = FITS_PER_ROBOT_STEP * plan.schedule.len() / plan.robots.len().clamp(1, 6);
+    let fits = fits_per_step(plan.robots.len()) * plan.schedule.len();
     // Both move orders (the search is greedy, and either can end shorter); the shorter wins.
     let mut best: Option<crate::motion::Schedule> = None;
     let mut refused = false;
