@@ -20,7 +20,9 @@
 
 use crate::geometry::Point;
 use crate::motion::{PivotEnd, Primitive, Schedule, TumbleSense};
-use argmin::core::{CostFunction, Error, Executor, Gradient, State};
+use argmin::core::{
+    CostFunction, Error, Executor, Gradient, State, TerminationReason, TerminationStatus,
+};
 use argmin::solver::linesearch::condition::ArmijoCondition;
 use argmin::solver::linesearch::BacktrackingLineSearch;
 use argmin::solver::quasinewton::LBFGS;
@@ -100,6 +102,13 @@ const RESIDUAL: f64 = 1e-10;
 /// which it goes on for up to [`MAX_ITERS`] more.
 const FIRST_ITERS: u64 = 30;
 const PROMISING_COST: f64 = 1e-6;
+/// L-BFGS iterations after which a fit whose cost is still above [`STALLED_COST`] (a
+/// residual of 2 unit robot lengths) is given up. Measured on 50 generated three-robot
+/// problems (`relaxed`): 13,342 of 34,775 fits are that far after 10 iterations, and 6 of
+/// them would have been promising after 30; no plan of those problems (`relaxed`, `exact`)
+/// nor of the library changed, at 23 % less wall time. A cost of 1 lost hexagon_given a step.
+const EARLY_ITERS: u64 = 10;
+const STALLED_COST: f64 = 2.0;
 /// Most L-BFGS iterations of a fit's second run.
 const MAX_ITERS: u64 = 150;
 /// Longest schedule [`shorten`] works on (both the fits and their cost grow with its length).
@@ -713,17 +722,18 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal, nearest: bool) -> Option<Vec
     if z0.is_empty() {
         return (nearest || small(&z0)).then_some(z0);
     }
-    // A short first run: most shapes that do not fit stall far from zero within it.
-    let run = |z0: Vec<f64>, iters: u64| {
+    let solver = || {
         let line = BacktrackingLineSearch::new(ArmijoCondition::new(1e-4).ok()?)
             .rho(0.5)
             .ok()?;
-        let solver = LBFGS::new(line, 7)
+        LBFGS::new(line, 7)
             .with_tolerance_grad(1e-16)
             .ok()?
             .with_tolerance_cost(0.0)
-            .ok()?;
-        Executor::new(problem(), solver)
+            .ok()
+    };
+    let run = |z0: Vec<f64>, iters: u64| {
+        Executor::new(problem(), solver()?)
             .configure(|s| {
                 s.param(z0)
                     .max_iters(iters)
@@ -732,7 +742,25 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal, nearest: bool) -> Option<Vec
             .run()
             .ok()
     };
-    let first = run(z0, FIRST_ITERS)?;
+    // A short first run (most shapes that do not fit stall far from zero within it), paused
+    // once to give up on those already far off, then resumed with its memory (argmin goes on
+    // from a state past its first iteration without a new start).
+    let early = run(z0, EARLY_ITERS)?;
+    if early.state().get_best_cost() > STALLED_COST && !nearest {
+        return None;
+    }
+    let paused = early.state.termination_status
+        == TerminationStatus::Terminated(TerminationReason::MaxItersReached);
+    let first = if paused {
+        let mut state = early.state;
+        state.termination_status = TerminationStatus::NotTerminated;
+        Executor::new(problem(), early.solver)
+            .configure(|_| state.max_iters(FIRST_ITERS))
+            .run()
+            .ok()?
+    } else {
+        early
+    };
     if first.state().get_best_cost() > PROMISING_COST && !nearest {
         return None;
     }
