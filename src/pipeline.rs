@@ -286,8 +286,13 @@ fn solve_with_room(
                 continue;
             }
             tried.extend(key);
-            // Shortening keeps the error, so a plan the best outranks by it cannot win.
-            let may_win = outranks(&ranked[0].1, report) != Some(true);
+            // Shortening keeps the error and (A, B), so a plan the best outranks by its error,
+            // or whose (A, B) needs as many primitives as the best has, cannot win.
+            let floor = report.plan.as_ref().map_or(0, |p| {
+                compact::least_primitives(p.a, p.b, problem.limits.sweep_max_deg)
+            });
+            let may_win =
+                outranks(&ranked[0].1, report) != Some(true) && floor < ranked[0].1.steps();
             if report.status.verified() && may_win {
                 todo.push(at);
             }

@@ -857,6 +857,14 @@ pub fn shorten(
     out
 }
 
+/// The fewest primitives of any schedule that makes (A, B): a pivot step moves the unit
+/// robot's A by at most sin(theta_max / 2), a tumble its B by exactly one; turns count none.
+pub fn least_primitives(a: Point, b: Point, sweep_max_deg: f64) -> usize {
+    let reach = (0.5 * sweep_max_deg).to_radians().sin();
+    let up = |x: f64| (x - 1e-9).ceil().max(0.0) as usize;
+    up(a.norm() / reach) + up(b.norm())
+}
+
 /// What [`shorten`] found.
 #[derive(Debug, Clone)]
 pub struct Shortened {
@@ -894,6 +902,50 @@ mod tests {
             h = next;
         }
         (a, b)
+    }
+
+    #[test]
+    fn no_schedule_makes_its_displacement_in_fewer_primitives_than_the_least() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut tight = 0;
+        for _ in 0..2000 {
+            let mut s = Schedule::new();
+            for _ in 0..rng.gen_range(0..=12) {
+                let primitive = match rng.gen_range(0..3) {
+                    0 => {
+                        let end = if rng.gen_bool(0.5) {
+                            PivotEnd::S
+                        } else {
+                            PivotEnd::N
+                        };
+                        // Mostly full sweeps, the case where the floor is met.
+                        let sweep = if rng.gen_bool(0.7) {
+                            40.0
+                        } else {
+                            rng.gen_range(10.0..40.0)
+                        };
+                        Primitive::pivot(end, if rng.gen_bool(0.5) { sweep } else { -sweep })
+                    }
+                    1 => Primitive::Tumble {
+                        sense: if rng.gen_bool(0.5) {
+                            TumbleSense::Forward
+                        } else {
+                            TumbleSense::Backward
+                        },
+                    },
+                    _ => Primitive::Turn {
+                        angle_deg: rng.gen_range(-180.0..180.0),
+                    },
+                };
+                s.push(primitive, 0.5);
+            }
+            let (a, b) = replay(&s, rng.gen_range(-180.0..180.0));
+            let least = least_primitives(a, b, 40.0);
+            assert!(least <= s.len(), "{least} > {} for {s:?}", s.len());
+            tight += usize::from(least == s.len() && !s.is_empty());
+        }
+        assert!(tight > 20, "the floor is met by {tight} schedules");
     }
 
     #[test]
