@@ -781,6 +781,65 @@ pub fn reach_residual_sq(inst: &Instance, choice: &Choice) -> Option<f64> {
     Some((j * x - r).norm_squared())
 }
 
+/// A lower bound on [`min_error`] for `choice` (mm^2), in closed form: robot `i` with a given
+/// start ends at `p_i + s_i A + t_i B`, its target is `c + M(m) v_k`, and with every other
+/// constraint dropped (workspace, distances, the centre box, the radius range, a fixed
+/// rotation's direction kept) the least squared error is a linear least-squares problem in
+/// (A, B) and the free pose values. Designed starts absorb their robot's error: zero with
+/// none given.
+pub fn error_floor_sq(inst: &Instance, choice: &Choice) -> f64 {
+    let given: Vec<(usize, Point)> = (inst.slots.iter().enumerate())
+        .filter_map(|(i, slot)| slot.start.map(|p| (i, p)))
+        .collect();
+    if given.is_empty() {
+        return 0.0;
+    }
+    let (c0, m0) = inst.snap(Point::zeros(), Point::zeros());
+    let c_axes: Vec<usize> = (0..2)
+        .filter(|&a| !if a == 0 { inst.centre.x } else { inst.centre.y }.is_fixed())
+        .collect();
+    // The pose vector's free directions: none (fixed pose), its length along a fixed
+    // rotation, or the whole plane.
+    let m_dirs: Vec<Point> = if inst.pose_fixed() {
+        Vec::new()
+    } else if inst.rotation_deg.is_fixed() {
+        vec![heading_vector(inst.rotation_deg.min)]
+    } else {
+        vec![Point::new(1.0, 0.0), Point::new(0.0, 1.0)]
+    };
+    let cols = 4 + c_axes.len() + m_dirs.len();
+    let mut j = nalgebra::DMatrix::<f64>::zeros(2 * given.len(), cols);
+    let mut r = nalgebra::DVector::<f64>::zeros(2 * given.len());
+    for (row, &(i, p)) in given.iter().enumerate() {
+        let robot = &choice.robots[i];
+        let v = inst.vertices[choice.vertex_of[i]];
+        // The fixed part of the target, and the target's change per unit of each free m.
+        let q = inst.target(choice.vertex_of[i], c0, m0);
+        let per_m: Vec<Point> = m_dirs
+            .iter()
+            .map(|&d| super::instance::similar(d, v))
+            .collect();
+        for axis in 0..2 {
+            let k = 2 * row + axis;
+            j[(k, axis)] = robot.primary_separation();
+            j[(k, 2 + axis)] = robot.tumble_length;
+            if let Some(col) = c_axes.iter().position(|&a| a == axis) {
+                j[(k, 4 + col)] = -1.0;
+            }
+            for (col, t) in per_m.iter().enumerate() {
+                j[(k, 4 + c_axes.len() + col)] = -t[axis];
+            }
+            r[k] = q[axis] - p[axis];
+        }
+    }
+    let Ok(x) = j.clone().svd(true, true).solve(&r, 1e-12) else {
+        return 0.0;
+    };
+    // Rounding in the factorisation: the floor is lowered by a relative hair.
+    let residual = (j * x - r).norm_squared();
+    (residual * (1.0 - 1e-9) - 1e-12).max(0.0)
+}
+
 /// Least time for `choice` with squared pattern error at most `error_sq`, starting from the
 /// error stage's linearisation.
 pub fn min_time(

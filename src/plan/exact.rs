@@ -97,20 +97,66 @@ pub struct Best {
     pub step_bound: Option<usize>,
 }
 
+/// A choice's least error (mm^2) and the linearisation it needed, or why there is none.
+type LeastError = Result<(f64, continuous::Linearisation), ContinuousFailure>;
+
+/// Each choice's least error ([`continuous::min_error`]), solved in parallel in the order of
+/// their closed-form floors ([`continuous::error_floor_sq`]) until the next floor is above the
+/// least error found: the rest are marked pruned, as no plan of theirs can be as accurate.
+/// `None` for a choice pruned or not solved before the budget ran out.
+fn least_errors(inst: &Instance, choices: &[Choice]) -> (Vec<Option<LeastError>>, Vec<bool>) {
+    let floors: Vec<f64> = choices
+        .par_iter()
+        .map(|c| continuous::error_floor_sq(inst, c))
+        .collect();
+    let mut order: Vec<usize> = (0..choices.len()).collect();
+    order.sort_by(|&a, &b| floors[a].total_cmp(&floors[b]).then(a.cmp(&b)));
+    let mut solved: Vec<Option<LeastError>> = (0..choices.len()).map(|_| None).collect();
+    let mut pruned = vec![false; choices.len()];
+    let batch = 2 * rayon::current_num_threads().max(1);
+    let mut best = f64::INFINITY;
+    let mut at = 0;
+    while at < order.len() {
+        // As tolerant as the eligibility of a choice's error below.
+        let above = |f: f64| f > best + best * 1e-6 + EXACT_ERROR_SQ;
+        if above(floors[order[at]]) {
+            order[at..].iter().for_each(|&k| pruned[k] = true);
+            break;
+        }
+        let end = (at + batch).min(order.len());
+        let found: Vec<(usize, Option<LeastError>)> = order[at..end]
+            .par_iter()
+            .map(|&k| {
+                let skip = inst.out_of_time() || above(floors[k]);
+                (k, (!skip).then(|| continuous::min_error(inst, &choices[k])))
+            })
+            .collect();
+        for (k, result) in found {
+            if let Some(Ok((e, _))) = &result {
+                best = best.min(*e);
+            }
+            if result.is_none() && !inst.out_of_time() {
+                pruned[k] = true;
+            }
+            solved[k] = result;
+        }
+        at = end;
+    }
+    (solved, pruned)
+}
+
 /// The best of `choices` by (least error, then least time), with what the enumeration proves
 /// ([`Best`]).
 pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best, PlanError> {
-    // Each choice's least error, in parallel; `None` once the budget is spent.
-    let solved: Vec<Option<_>> = choices
-        .par_iter()
-        .map(|c| (!inst.out_of_time()).then(|| continuous::min_error(inst, c)))
-        .collect();
+    let (solved, pruned) = least_errors(inst, choices);
     let mut errors = Vec::with_capacity(choices.len());
     let mut reason = None;
     let mut solver_trouble: Option<String> = None;
     let mut cut = false;
-    for s in solved {
+    for (s, pruned) in solved.into_iter().zip(&pruned) {
         match s {
+            // Proven less accurate than the best: no plan of it can be as accurate.
+            None if *pruned => errors.push(None),
             None => {
                 cut = true;
                 errors.push(None);
@@ -170,9 +216,10 @@ pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best,
     // value: it stays in (its bound program decides).
     let eligible_idx: Vec<usize> = (0..choices.len())
         .filter(|&k| {
-            errors[k]
-                .as_ref()
-                .is_none_or(|(e, state)| *e <= bound + tolerance || !state.is_convex())
+            !pruned[k]
+                && errors[k]
+                    .as_ref()
+                    .is_none_or(|(e, state)| *e <= bound + tolerance || !state.is_convex())
         })
         .collect();
     let eligible: Vec<&Choice> = eligible_idx.iter().map(|&k| &choices[k]).collect();
