@@ -98,13 +98,18 @@ pub struct Best {
 }
 
 /// A choice's least error (mm^2) and the linearisation it needed, or why there is none.
-type LeastError = Result<(f64, continuous::Linearisation), ContinuousFailure>;
+pub(crate) type LeastError = Result<(f64, continuous::Linearisation), ContinuousFailure>;
 
 /// Each choice's least error ([`continuous::min_error`]), solved in parallel in the order of
 /// their closed-form floors ([`continuous::error_floor_sq`]) until the next floor is above the
-/// least error found: the rest are marked pruned, as no plan of theirs can be as accurate.
-/// `None` for a choice pruned or not solved before the budget ran out.
-fn least_errors(inst: &Instance, choices: &[Choice]) -> (Vec<Option<LeastError>>, Vec<bool>) {
+/// least error found (or `known`, a least error already reached): the rest are marked pruned,
+/// as no plan of theirs can be as accurate. `None` for a choice pruned or not solved before
+/// the budget ran out.
+pub(crate) fn least_errors(
+    inst: &Instance,
+    choices: &[Choice],
+    known: f64,
+) -> (Vec<Option<LeastError>>, Vec<bool>) {
     let floors: Vec<f64> = choices
         .par_iter()
         .map(|c| continuous::error_floor_sq(inst, c))
@@ -114,7 +119,7 @@ fn least_errors(inst: &Instance, choices: &[Choice]) -> (Vec<Option<LeastError>>
     let mut solved: Vec<Option<LeastError>> = (0..choices.len()).map(|_| None).collect();
     let mut pruned = vec![false; choices.len()];
     let batch = 2 * rayon::current_num_threads().max(1);
-    let mut best = f64::INFINITY;
+    let mut best = known;
     let mut at = 0;
     while at < order.len() {
         // As tolerant as the eligibility of a choice's error below.
@@ -148,7 +153,7 @@ fn least_errors(inst: &Instance, choices: &[Choice]) -> (Vec<Option<LeastError>>
 /// The best of `choices` by (least error, then least time), with what the enumeration proves
 /// ([`Best`]).
 pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best, PlanError> {
-    let (solved, pruned) = least_errors(inst, choices);
+    let (solved, pruned) = least_errors(inst, choices, f64::INFINITY);
     let mut errors = Vec::with_capacity(choices.len());
     let mut reason = None;
     let mut solver_trouble: Option<String> = None;
