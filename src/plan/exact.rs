@@ -555,4 +555,57 @@ mod tests {
             "better {better}, rescued {rescued}"
         );
     }
+
+    #[test]
+    fn the_error_floor_stays_below_every_least_error_and_pruning_keeps_the_least() {
+        // Given starts and a free pose (radius range, centre box, rotation), four to six robots:
+        // every assignment.
+        let mut pruned_somewhere = false;
+        for file in [
+            "square_given.toml",
+            "pentagon_given.toml",
+            "hexagon_given.toml",
+        ] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("problems")
+                .join(file);
+            let text = std::fs::read_to_string(&path).unwrap();
+            let inst = Instance::new(&crate::input::parse_problem(&path, &text).unwrap());
+            let (choices, whole) = all_choices(&inst, 1_000);
+            assert!(whole && choices.len() > 1, "{file}");
+            let mut least = f64::INFINITY;
+            for c in &choices {
+                let floor = continuous::error_floor_sq(&inst, c);
+                // An infeasible choice has no least error to bound.
+                let Ok((e, _)) = continuous::min_error(&inst, c) else {
+                    continue;
+                };
+                assert!(
+                    floor >= 0.0 && floor <= e * (1.0 + 1e-6) + 1e-9,
+                    "{file}: {floor} > {e}"
+                );
+                least = least.min(e);
+            }
+            let (solved, pruned) = least_errors(&inst, &choices, f64::INFINITY);
+            let found = solved
+                .iter()
+                .flatten()
+                .filter_map(|r| r.as_ref().ok())
+                .map(|(e, _)| *e)
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                (found - least).abs() <= 1e-6 * least.max(1.0),
+                "{file}: {found} vs {least}"
+            );
+            // Every choice is solved or pruned, and the floor of each pruned one is above it.
+            for (k, (s, p)) in solved.iter().zip(&pruned).enumerate() {
+                assert!(s.is_some() != *p, "{file}: choice {k}");
+                if *p {
+                    assert!(continuous::error_floor_sq(&inst, &choices[k]) > found);
+                }
+            }
+            pruned_somewhere |= pruned.iter().any(|&p| p);
+        }
+        assert!(pruned_somewhere, "the floor prunes no choice");
+    }
 }
