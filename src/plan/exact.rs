@@ -100,16 +100,15 @@ pub struct Best {
 /// A choice's least error (mm^2) and the linearisation it needed, or why there is none.
 pub(crate) type LeastError = Result<(f64, continuous::Linearisation), ContinuousFailure>;
 
+/// Per choice its least error (`None`: not solved), and whether it was pruned.
+pub(crate) type LeastErrors = (Vec<Option<LeastError>>, Vec<bool>);
+
 /// Each choice's least error ([`continuous::min_error`]), solved in parallel in the order of
 /// their closed-form floors ([`continuous::error_floor_sq`]) until the next floor is above the
 /// least error found (or `known`, a least error already reached): the rest are marked pruned,
 /// as no plan of theirs can be as accurate. `None` for a choice pruned or not solved before
 /// the budget ran out.
-pub(crate) fn least_errors(
-    inst: &Instance,
-    choices: &[Choice],
-    known: f64,
-) -> (Vec<Option<LeastError>>, Vec<bool>) {
+pub(crate) fn least_errors(inst: &Instance, choices: &[Choice], known: f64) -> LeastErrors {
     let floors: Vec<f64> = choices
         .par_iter()
         .map(|c| continuous::error_floor_sq(inst, c))
@@ -151,9 +150,15 @@ pub(crate) fn least_errors(
 }
 
 /// The best of `choices` by (least error, then least time), with what the enumeration proves
-/// ([`Best`]).
-pub fn best_of(inst: &Instance, choices: &[Choice], keep: usize) -> Result<Best, PlanError> {
-    let (solved, pruned) = least_errors(inst, choices, f64::INFINITY);
+/// ([`Best`]);
+/// `least`: their least errors ([`least_errors`]).
+pub(crate) fn best_of(
+    inst: &Instance,
+    choices: &[Choice],
+    keep: usize,
+    least: LeastErrors,
+) -> Result<Best, PlanError> {
+    let (solved, pruned) = least;
     let mut errors = Vec::with_capacity(choices.len());
     let mut reason = None;
     let mut solver_trouble: Option<String> = None;
@@ -425,7 +430,22 @@ impl Planner for Exact {
             ));
         }
         let (choices, whole) = all_choices(inst, self.max_choices);
-        let best = best_of(inst, &choices, self.runners_up)?;
+        let least = least_errors(inst, &choices, f64::INFINITY);
+        self.candidate(inst, &choices, whole, least)
+    }
+}
+
+impl Exact {
+    /// The plan of the best of `choices` (the whole list of the problem's choices when
+    /// `whole`), their least errors known.
+    pub(crate) fn candidate(
+        &self,
+        inst: &Instance,
+        choices: &[Choice],
+        whole: bool,
+        least: LeastErrors,
+    ) -> Result<Candidate, PlanError> {
+        let best = best_of(inst, choices, self.runners_up, least)?;
         let (cut, convex) = (best.cut, best.convex);
         let mut notes = Vec::new();
         if cut {

@@ -13,7 +13,11 @@
 //! relaxation's bound (or when every rounding fails), the choices are then taken as `exact`
 //! takes them, in the order of their own bound programs, until those pass the plan or a
 //! budget of solves is spent: the rounding's weights can point far from the best choice when
-//! the robots' distances decide it (the relaxation does not see them).
+//! the robots' distances decide it (the relaxation does not see them). Small swarms with
+//! given starts that no choice takes exactly to the targets are planned as `exact` plans them:
+//! each choice's least error, in the order of a closed-form floor that prunes most of them,
+//! costs less there than the rounding and its moves, which can stop far from the most accurate
+//! choice.
 
 mod relaxation;
 mod search;
@@ -24,7 +28,6 @@ use super::instance::Instance;
 use super::{Candidate, PlanError, Planner, Stop};
 use crate::robot::Robot;
 use continuous::better;
-use rayon::prelude::*;
 use relaxation::{relax_all, round, Fixings, Sectors};
 use search::{deeper_moves, dive, evaluate, evaluate_against, failure, fixed_choice, reassign};
 
@@ -205,51 +208,6 @@ impl Relaxed {
     }
 }
 
-impl Relaxed {
-    /// Given starts: the most accurate choices, if any is more accurate than `incumbent`,
-    /// each at its least time, the best of them. Their least errors are taken as `exact`
-    /// takes them (in the order of their closed-form floors, pruned at the incumbent's): the
-    /// pairwise and three-cycle moves can stop far from the least-error choice.
-    fn most_accurate(
-        &self,
-        inst: &Instance,
-        incumbent: &Continuous,
-    ) -> Option<(Choice, Continuous)> {
-        let (all, _) = super::exact::all_choices(inst, self.best_first_choices);
-        let (errors, _) = super::exact::least_errors(inst, &all, incumbent.error_sq);
-        let tolerance = |e: f64| e * 1e-6 + EXACT_ERROR_SQ;
-        let solved: Vec<(usize, f64)> = (errors.iter().enumerate())
-            .filter_map(|(k, r)| match r {
-                Some(Ok((e, _))) => Some((k, *e)),
-                _ => None,
-            })
-            .collect();
-        let least = solved.iter().map(|&(_, e)| e).fold(f64::INFINITY, f64::min);
-        if least >= incumbent.error_sq - tolerance(incumbent.error_sq) {
-            return None;
-        }
-        let mut picks: Vec<(usize, f64)> = (solved.into_iter())
-            .filter(|&(_, e)| e <= least + tolerance(least))
-            .collect();
-        picks.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        picks.truncate(self.best_first_solves);
-        let timed: Vec<(usize, Continuous)> = picks
-            .par_iter()
-            .filter_map(|&(k, _)| {
-                let Some(Ok((_, state))) = &errors[k] else {
-                    return None;
-                };
-                let sol = continuous::min_time_apart(inst, &all[k], least, state.clone(), None);
-                sol.ok().flatten().map(|s| (k, s))
-            })
-            .collect();
-        let (k, sol) = timed
-            .into_iter()
-            .reduce(|a, b| if better(&b.1, &a.1) { b } else { a })?;
-        better(&sol, incumbent).then(|| (all[k].clone(), sol))
-    }
-}
-
 impl Planner for Relaxed {
     fn name(&self) -> &'static str {
         "relaxed"
@@ -298,6 +256,32 @@ impl Planner for Relaxed {
                 alternatives: Vec::new(),
                 stop: Stop::Complete,
             });
+        }
+        // Small swarms with given starts that no choice takes exactly to the targets: every
+        // choice's least error, taken in the order of its closed-form floor and pruned by it,
+        // costs less than the rounding and its moves, which can stop far from the most
+        // accurate choice; then the plan is exact's.
+        if n <= self.best_first_up_to && inst.slots.iter().any(|s| s.start.is_some()) {
+            let (all, whole) = super::exact::all_choices(inst, self.best_first_choices);
+            let least = super::exact::least_errors(inst, &all, f64::INFINITY);
+            let min = (least.0.iter().flatten())
+                .filter_map(|r| r.as_ref().ok())
+                .map(|(e, _)| *e)
+                .fold(f64::INFINITY, f64::min);
+            if min.is_finite() && min > EXACT_ERROR_SQ && !inst.out_of_time() {
+                let exact = super::exact::Exact {
+                    max_choices: self.best_first_choices,
+                    runners_up: self.runners_up,
+                    ..Default::default()
+                };
+                // Should it fail, the rounding below may still find a plan.
+                if let Ok(mut cand) = exact.candidate(inst, &all, whole, least) {
+                    cand.notes.push(
+                        "no choice reaches the targets exactly: every choice's least error was taken, as exact takes it".into(),
+                    );
+                    return Ok(cand);
+                }
+            }
         }
         let sec = Sectors::new(inst, self.sectors);
         let equal_tumbles = {
@@ -411,18 +395,6 @@ impl Planner for Relaxed {
             (choice, sol) = reassign(inst, choice, sol, self.reassign_rounds);
             if n <= self.dive_max_robots && time_left() {
                 (choice, sol) = deeper_moves(inst, choice, sol, self.swap_budget);
-            }
-        }
-        // Small swarms with given starts: the least error over every choice, unless the
-        // relaxation's bound is met.
-        if sol.error_sq > 0.0
-            && n <= self.best_first_up_to
-            && !closes_gap(&Some((choice.clone(), sol.clone())))
-            && time_left()
-        {
-            if let Some(found) = self.most_accurate(inst, &sol) {
-                pool.push(found.clone());
-                (choice, sol) = found;
             }
         }
         let exact = sol.error_sq == 0.0;
