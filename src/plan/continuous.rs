@@ -1240,6 +1240,7 @@ const APART_UP_TO: usize = 12;
 /// distances keeps close starts apart ([`bound::start_sides`]), when the first is infeasible
 /// or more than 0.1 % above that search's value: the better of the two. The first solve's own
 /// sides come from its first solution and can be the wrong ones in a narrow start region.
+/// `None` when the search's value or the first round proves the choice above `cutoff`.
 pub fn min_time_apart(
     inst: &Instance,
     choice: &Choice,
@@ -1247,13 +1248,21 @@ pub fn min_time_apart(
     state: Linearisation,
     cutoff: Option<f64>,
 ) -> Result<Option<Continuous>, ContinuousFailure> {
-    let first = min_time_within(inst, choice, error_sq, state.clone(), cutoff);
     let designed = inst.slots.iter().any(|s| s.start.is_none());
-    if error_sq > EXACT_ERROR_SQ || !designed || inst.n() > APART_UP_TO || matches!(first, Ok(None))
-    {
-        return first;
+    if error_sq > EXACT_ERROR_SQ || !designed || inst.n() > APART_UP_TO {
+        return min_time_within(inst, choice, error_sq, state, cutoff);
     }
-    let Some((value, sides)) = super::bound::start_sides(inst, choice) else {
+    // The search's value bounds every time solve of the choice from below (its program
+    // relaxes theirs, and the starts are kept apart over every side): past the cutoff, none
+    // is needed.
+    let apart = super::bound::start_sides(inst, choice);
+    if let (Some((value, _)), Some(c)) = (&apart, cutoff.filter(|_| first_round_relaxes(inst))) {
+        if *value > c * (1.0 + OPTIONAL_SURCHARGE) + 1e-9 {
+            return Ok(None);
+        }
+    }
+    let first = min_time_within(inst, choice, error_sq, state.clone(), cutoff);
+    let Some((value, sides)) = apart.filter(|_| !matches!(first, Ok(None))) else {
         return first;
     };
     let near = |t: &Continuous| t.time_steps <= value * (1.0 + 1e-3) + 1e-9;

@@ -558,9 +558,10 @@ mod tests {
             };
             let plain = min_time(&inst, c, e, state.clone());
             let seeded = min_time(&inst, c, e, state.with_starts_apart(&sides));
-            if let Ok(seeded) = &seeded {
-                // The bound program with the starts kept apart stays below the solve.
-                assert!(value <= seeded.time_steps * (1.0 + 1e-6) + 1e-9);
+            // The bound program with the starts kept apart stays below either solve (which
+            // lets `min_time_apart` cut a choice off by it alone).
+            for sol in [&plain, &seeded].into_iter().flatten() {
+                assert!(value <= sol.time_steps * (1.0 + 1e-6) + 1e-9);
             }
             match (plain, seeded) {
                 (Ok(p), Ok(s)) if s.time_steps < p.time_steps - 1e-6 => better += 1,

@@ -13,8 +13,8 @@
 //! relaxation's bound (or when every rounding fails), the choices are then taken as `exact`
 //! takes them, in the order of their own bound programs, until those pass the plan or a
 //! budget of solves is spent: the rounding's weights can point far from the best choice when
-//! the robots' distances decide it (the relaxation does not see them). Small swarms with
-//! given starts that no choice takes exactly to the targets are planned as `exact` plans them:
+//! the robots' distances decide it (the relaxation does not see them). Swarms of 4 to 6 robots
+//! with given starts that no choice takes exactly to the targets are planned as `exact` plans them:
 //! each choice's least error, in the order of a closed-form floor that prunes most of them,
 //! costs less there than the rounding and its moves, which can stop far from the most accurate
 //! choice.
@@ -73,6 +73,13 @@ pub struct Relaxed {
     pub best_first_bounds: usize,
     /// Most continuous solves that check makes. Default 40.
     pub best_first_solves: usize,
+    /// Smallest swarm with given starts (up to `best_first_up_to` robots) that is planned as
+    /// `exact` plans it when no choice reaches the targets exactly. Default 4: in the
+    /// committed comparison run the rounding and its moves stopped more than 1 % above
+    /// `exact`'s error on four instances of 4 to 6 robots, and on none of 3 robots, where they
+    /// are also faster and once more accurate than `exact`'s enumeration of one assignment per
+    /// symmetry orbit (given-n3-s7: RMS error 21.54 against 22.72 mm).
+    pub least_errors_from: usize,
 }
 
 impl Default for Relaxed {
@@ -92,6 +99,7 @@ impl Default for Relaxed {
             best_first_choices: 20_000,
             best_first_bounds: 1_000,
             best_first_solves: 40,
+            least_errors_from: 4,
         }
     }
 }
@@ -261,7 +269,9 @@ impl Planner for Relaxed {
         // choice's least error, taken in the order of its closed-form floor and pruned by it,
         // costs less than the rounding and its moves, which can stop far from the most
         // accurate choice; then the plan is exact's.
-        if n <= self.best_first_up_to && inst.slots.iter().any(|s| s.start.is_some()) {
+        if (self.least_errors_from..=self.best_first_up_to).contains(&n)
+            && inst.slots.iter().any(|s| s.start.is_some())
+        {
             let (all, whole) = super::exact::all_choices(inst, self.best_first_choices);
             let least = super::exact::least_errors(inst, &all, f64::INFINITY);
             let min = (least.0.iter().flatten())
