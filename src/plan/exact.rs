@@ -149,9 +149,8 @@ pub(crate) fn least_errors(inst: &Instance, choices: &[Choice], known: f64) -> L
     (solved, pruned)
 }
 
-/// The best of `choices` by (least error, then least time), with what the enumeration proves
-/// ([`Best`]);
-/// `least`: their least errors ([`least_errors`]).
+/// The best of `choices` by (least error, then least time), given their least errors `least`
+/// ([`least_errors`]), with what the enumeration proves ([`Best`]).
 pub(crate) fn best_of(
     inst: &Instance,
     choices: &[Choice],
