@@ -598,12 +598,13 @@ pub type Sides = Vec<(usize, usize, Point)>;
 /// The sides on which `choice`'s bound program puts its pairs of robots whose designed starts
 /// would otherwise be too close (empty when no pair binds), and the least value found with
 /// them kept apart (a bound, steps). A continuous solve linearised there starts from the
-/// bound's global choice of sides rather than from its own first solution's.
-pub fn start_sides(inst: &Instance, choice: &Choice) -> Option<(f64, Sides)> {
+/// bound's global choice of sides rather than from its own first solution's. The search stops
+/// early once its value reaches `enough` (then the value is at least `enough`).
+pub fn start_sides(inst: &Instance, choice: &Choice, enough: f64) -> Option<(f64, Sides)> {
     let part = choice.part();
-    let (goal, all) = (Goal::Relaxed, f64::INFINITY);
+    let goal = Goal::Relaxed;
     let root = solve(inst, part, 0.0, goal).ok()?;
-    kept_apart(inst, part, 0.0, goal, root, all, SIDES_SOLVES).ok()
+    kept_apart(inst, part, 0.0, goal, root, enough, SIDES_SOLVES).ok()
 }
 
 /// A choice's (or piece's) least `|A| / sin(theta_max / 2) + |B|` (steps) and `|B|` there.

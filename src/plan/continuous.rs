@@ -1255,11 +1255,12 @@ pub fn min_time_apart(
     // The search's value bounds every time solve of the choice from below (its program
     // relaxes theirs, and the starts are kept apart over every side): past the cutoff, none
     // is needed.
-    let apart = super::bound::start_sides(inst, choice);
-    if let (Some((value, _)), Some(c)) = (&apart, cutoff.filter(|_| first_round_relaxes(inst))) {
-        if *value > c * (1.0 + OPTIONAL_SURCHARGE) + 1e-9 {
-            return Ok(None);
-        }
+    let enough = cutoff
+        .filter(|_| first_round_relaxes(inst))
+        .map_or(f64::INFINITY, |c| c * (1.0 + OPTIONAL_SURCHARGE) + 1e-9);
+    let apart = super::bound::start_sides(inst, choice, enough);
+    if apart.as_ref().is_some_and(|(value, _)| *value >= enough) {
+        return Ok(None);
     }
     let first = min_time_within(inst, choice, error_sq, state.clone(), cutoff);
     let Some((value, sides)) = apart.filter(|_| !matches!(first, Ok(None))) else {

@@ -549,7 +549,7 @@ mod tests {
         let (choices, _) = all_choices(&inst, 1_000);
         let (mut better, mut rescued) = (0, 0);
         for c in &choices {
-            let Some((value, sides)) = bound::start_sides(&inst, c) else {
+            let Some((value, sides)) = bound::start_sides(&inst, c, f64::INFINITY) else {
                 continue;
             };
             let Ok((e, state)) = continuous::min_error(&inst, c) else {
