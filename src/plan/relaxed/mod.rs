@@ -77,8 +77,8 @@ pub struct Relaxed {
     /// `exact` plans it when no choice reaches the targets exactly. Default 4: in the
     /// committed comparison run the rounding and its moves stopped more than 1 % above
     /// `exact`'s error on four instances of 4 to 6 robots, and on none of 3 robots, where they
-    /// are also faster and once more accurate than `exact`'s enumeration of one assignment per
-    /// symmetry orbit (given-n3-s7: RMS error 21.54 against 22.72 mm).
+    /// are also faster and once more accurate than `exact`'s enumeration, whose linearised
+    /// error solves stop higher there (given-n3-s7: RMS error 21.54 against 22.72 mm).
     pub least_errors_from: usize,
 }
 
