@@ -265,7 +265,7 @@ impl Planner for Relaxed {
                 stop: Stop::Complete,
             });
         }
-        // Small swarms with given starts that no choice takes exactly to the targets: every
+        // Given starts, 4 to 6 robots by default, and no choice reaching the targets exactly: every
         // choice's least error, taken in the order of its closed-form floor and pruned by it,
         // costs less than the rounding and its moves, which can stop far from the most
         // accurate choice; then the plan is exact's.
@@ -287,7 +287,7 @@ impl Planner for Relaxed {
                 // Should it fail, the rounding below may still find a plan.
                 if let Ok(mut cand) = exact.candidate(inst, &all, whole, least) {
                     cand.notes.push(
-                        "no choice reaches the targets exactly: every choice's least error was taken, as exact takes it".into(),
+                        "no choice reaches the targets exactly: the plan is exact's (every choice's least error solved, or bounded above the least by its closed-form floor)".into(),
                     );
                     return Ok(cand);
                 }
