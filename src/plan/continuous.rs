@@ -760,25 +760,11 @@ const STOPPED_SHORT_ERROR_SQ: f64 = 1e-4;
 /// constraint, is a linear least-squares problem in four unknowns. `None` when the starts or the
 /// pose are free (then it is not linear).
 pub fn reach_residual_sq(inst: &Instance, choice: &Choice) -> Option<f64> {
-    if !inst.pose_fixed() || !inst.centre.is_fixed() {
+    if !inst.pose_fixed() || !inst.centre.is_fixed() || inst.slots.iter().any(|s| s.start.is_none())
+    {
         return None;
     }
-    let n = inst.n();
-    let (c, m) = inst.snap(Point::zeros(), Point::zeros());
-    let mut j = nalgebra::DMatrix::<f64>::zeros(2 * n, 4);
-    let mut r = nalgebra::DVector::<f64>::zeros(2 * n);
-    for (i, slot) in inst.slots.iter().enumerate() {
-        let p = slot.start?;
-        let robot = &choice.robots[i];
-        let q = inst.target(choice.vertex_of[i], c, m);
-        for axis in 0..2 {
-            j[(2 * i + axis, axis)] = robot.primary_separation();
-            j[(2 * i + axis, 2 + axis)] = robot.tumble_length;
-            r[2 * i + axis] = q[axis] - p[axis];
-        }
-    }
-    let x = j.clone().svd(true, true).solve(&r, 1e-12).ok()?;
-    Some((j * x - r).norm_squared())
+    least_squares_error(inst, choice)
 }
 
 /// A lower bound on [`min_error`] for `choice` (mm^2), in closed form: robot `i` with a given
@@ -788,12 +774,20 @@ pub fn reach_residual_sq(inst: &Instance, choice: &Choice) -> Option<f64> {
 /// (A, B) and the free pose values. Designed starts absorb their robot's error: zero with
 /// none given.
 pub fn error_floor_sq(inst: &Instance, choice: &Choice) -> f64 {
+    if inst.slots.iter().all(|s| s.start.is_none()) {
+        return 0.0;
+    }
+    // Rounding in the factorisation: the floor is lowered by a relative hair.
+    least_squares_error(inst, choice).map_or(0.0, |r| (r * (1.0 - 1e-9) - 1e-12).max(0.0))
+}
+
+/// The least squared error of the robots with given starts over (A, B) and the free pose
+/// values (one unknown for a fixed rotation's length, two for a free rotation), every other
+/// constraint dropped; `None` when the factorisation fails.
+fn least_squares_error(inst: &Instance, choice: &Choice) -> Option<f64> {
     let given: Vec<(usize, Point)> = (inst.slots.iter().enumerate())
         .filter_map(|(i, slot)| slot.start.map(|p| (i, p)))
         .collect();
-    if given.is_empty() {
-        return 0.0;
-    }
     let (c0, m0) = inst.snap(Point::zeros(), Point::zeros());
     let c_axes: Vec<usize> = (0..2)
         .filter(|&a| !if a == 0 { inst.centre.x } else { inst.centre.y }.is_fixed())
@@ -832,12 +826,8 @@ pub fn error_floor_sq(inst: &Instance, choice: &Choice) -> f64 {
             r[k] = q[axis] - p[axis];
         }
     }
-    let Ok(x) = j.clone().svd(true, true).solve(&r, 1e-12) else {
-        return 0.0;
-    };
-    // Rounding in the factorisation: the floor is lowered by a relative hair.
-    let residual = (j * x - r).norm_squared();
-    (residual * (1.0 - 1e-9) - 1e-12).max(0.0)
+    let x = j.clone().svd(true, true).solve(&r, 1e-12).ok()?;
+    Some((j * x - r).norm_squared())
 }
 
 /// Least time for `choice` with squared pattern error at most `error_sq`, starting from the
