@@ -3,6 +3,9 @@
 //! Form: minimise 1/2 x'Px + q'x subject to rows of `A x + s = b`, `s` in the cones, kept in
 //! the order zero (equalities), nonnegative (`a'x <= b`), then second-order blocks.
 
+use std::collections::HashMap;
+use std::sync::Mutex;
+
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
@@ -54,6 +57,56 @@ impl Default for SolverSettings {
             time_limit_s: None,
             direct_solve_method: "auto",
         }
+    }
+}
+
+/// Most bytes of keys and solutions a [`Memo`] holds; once full, it keeps what it has and
+/// remembers nothing more.
+pub const MEMO_MAX_BYTES: usize = 64 << 20;
+
+/// Solutions of programs solved before, by their exact data ([`Program::solve_memo`]). A
+/// planning run holds one: its searches meet the same program again (the same choice and
+/// legs in another phase, or in the whole-step variants).
+#[derive(Default)]
+pub struct Memo {
+    inner: Mutex<MemoInner>,
+}
+
+#[derive(Default)]
+struct MemoInner {
+    solutions: HashMap<Vec<u64>, Solution>,
+    bytes: usize,
+}
+
+impl std::fmt::Debug for Memo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Memo({} solutions)", self.len())
+    }
+}
+
+impl Memo {
+    fn get(&self, key: &[u64]) -> Option<Solution> {
+        let inner = self.inner.lock().unwrap_or_else(|e| e.into_inner());
+        inner.solutions.get(key).cloned()
+    }
+
+    fn insert(&self, key: Vec<u64>, sol: &Solution) {
+        let bytes = 8 * (key.len() + sol.x.len()) + sol.detail.len() + 128;
+        let mut inner = self.inner.lock().unwrap_or_else(|e| e.into_inner());
+        if inner.bytes + bytes <= MEMO_MAX_BYTES && !inner.solutions.contains_key(&key) {
+            inner.bytes += bytes;
+            inner.solutions.insert(key, sol.clone());
+        }
+    }
+
+    /// How many solutions it holds.
+    pub fn len(&self) -> usize {
+        let inner = self.inner.lock().unwrap_or_else(|e| e.into_inner());
+        inner.solutions.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 }
 
@@ -128,6 +181,49 @@ impl Program {
         let mut block = vec![t];
         block.extend(parts);
         self.soc.push(block);
+    }
+
+    /// Solve with `settings`, or take the solution `memo` holds for the same program and
+    /// settings. Clarabel is deterministic, so the answer is the one a new solve would give;
+    /// a solve stopped by its time limit is not remembered.
+    pub fn solve_memo(&self, settings: &SolverSettings, memo: &Memo) -> Solution {
+        let key = self.key(settings);
+        if let Some(sol) = memo.get(&key) {
+            return sol;
+        }
+        let sol = self.solve_with(settings);
+        if sol.detail != "MaxTime" {
+            memo.insert(key, &sol);
+        }
+        sol
+    }
+
+    /// Every number of the program and of the settings a solve depends on (not the time
+    /// limit), as bits: equal keys, equal programs.
+    fn key(&self, settings: &SolverSettings) -> Vec<u64> {
+        let mut key = vec![self.vars as u64, u64::from(settings.max_iter)];
+        key.extend(settings.direct_solve_method.bytes().map(u64::from));
+        key.push(self.q.len() as u64);
+        key.extend(self.q.iter().map(|v| v.to_bits()));
+        key.push(self.p.len() as u64);
+        for &(i, j, v) in &self.p {
+            key.extend([i as u64, j as u64, v.to_bits()]);
+        }
+        let rows = |tag: u64, rows: &[(Linear, f64)], key: &mut Vec<u64>| {
+            key.extend([tag, rows.len() as u64]);
+            for (expr, rhs) in rows {
+                key.extend([expr.len() as u64, rhs.to_bits()]);
+                for &(j, c) in expr {
+                    key.extend([j as u64, c.to_bits()]);
+                }
+            }
+        };
+        rows(1, &self.zero, &mut key);
+        rows(2, &self.nonneg, &mut key);
+        for block in &self.soc {
+            rows(3, block, &mut key);
+        }
+        key
     }
 
     /// Solve with Clarabel and the default settings.
@@ -246,6 +342,44 @@ mod tests {
         assert_eq!(sol.status, SolveStatus::Solved);
         // Distance from (3, 4) to the line x + y = 1 is 6 / sqrt(2).
         assert!((sol.objective - 6.0 / 2f64.sqrt()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_memo_answers_a_program_met_before_as_a_new_solve_would() {
+        let program = |rhs: f64| {
+            let mut prog = Program::new();
+            let x = prog.add_vars(3);
+            prog.cost(x + 2, 1.0);
+            prog.eq(vec![(x, 1.0), (x + 1, 1.0)], rhs);
+            prog.norm_le(
+                (vec![(x + 2, 1.0)], 0.0),
+                vec![(vec![(x, 1.0)], -3.0), (vec![(x + 1, 1.0)], -4.0)],
+            );
+            prog
+        };
+        let (memo, settings) = (Memo::default(), SolverSettings::default());
+        let fresh = program(1.0).solve_with(&settings);
+        let first = program(1.0).solve_memo(&settings, &memo);
+        let again = program(1.0).solve_memo(&settings, &memo);
+        assert_eq!(memo.len(), 1);
+        for sol in [&first, &again] {
+            assert_eq!(sol.status, fresh.status);
+            assert!((sol.objective - fresh.objective).abs() <= 1e-12);
+            assert!(sol
+                .x
+                .iter()
+                .zip(&fresh.x)
+                .all(|(a, b)| (a - b).abs() <= 1e-12));
+        }
+        // Another right-hand side is another program; other settings another solve.
+        let other = program(2.0).solve_memo(&settings, &memo);
+        assert!((other.objective - 5.0 / 2f64.sqrt()).abs() < 1e-6);
+        let fewer = SolverSettings {
+            max_iter: 100,
+            ..Default::default()
+        };
+        program(1.0).solve_memo(&fewer, &memo);
+        assert_eq!(memo.len(), 3);
     }
 
     #[test]

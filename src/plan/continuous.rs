@@ -570,7 +570,7 @@ impl Model<'_> {
                 let mut all = state.clone();
                 all.cuts.extend_from_slice(extra);
                 let (prog, v) = self.build(stage, &all);
-                (prog.solve_with(&self.inst.solver_settings()), v)
+                (self.inst.solve(&prog), v)
             };
             let (mut sol, mut v) = attempt(&pending, &state);
             if sol.status == SolveStatus::Infeasible && !pending.is_empty() {

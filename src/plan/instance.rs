@@ -42,6 +42,8 @@ pub struct Instance {
     /// When planning must stop (the budget); none: no limit. It reaches every conic solve as
     /// Clarabel's time limit, and the planners' searches stop at it.
     pub deadline: Option<std::time::Instant>,
+    /// The run's solved programs, shared by its clones ([`Instance::solve`]).
+    pub memo: std::sync::Arc<crate::solver::Memo>,
 }
 
 fn clip(range: Interval, half: f64) -> Interval {
@@ -79,6 +81,11 @@ impl Instance {
             }),
             ..Default::default()
         }
+    }
+
+    /// Solve `prog` within the budget, or take the run's earlier solution of the same program.
+    pub fn solve(&self, prog: &crate::solver::Program) -> crate::solver::Solution {
+        prog.solve_memo(&self.solver_settings(), &self.memo)
     }
 
     pub fn new(problem: &Problem) -> Self {
@@ -137,6 +144,7 @@ impl Instance {
             tumble_room: 0.0,
             extra_split_tumbles: 0,
             deadline: None,
+            memo: Default::default(),
         }
     }
 

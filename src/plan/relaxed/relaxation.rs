@@ -326,7 +326,7 @@ pub(super) fn relax(
             pivot.clear();
         }
     }
-    let sol = prog.solve_with(&inst.solver_settings());
+    let sol = inst.solve(&prog);
     if sol.status != SolveStatus::Solved {
         return None;
     }
