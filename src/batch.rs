@@ -200,13 +200,47 @@ pub fn solve(
         .num_threads(settings.jobs)
         .build()
         .map_err(|e| BatchError::Jobs(e.to_string()))?;
-    let outcomes: Vec<Outcome> = pool.install(|| {
-        jobs.par_iter()
-            .map(|(k, planner)| {
-                let outcome = run_job(&entries[*k], planner.as_deref(), settings);
-                progress();
-                outcome
+    // A job whose planner returns another listed planner's plan on its problem (maneuver
+    // with no obstacles: relaxed's) takes that job's report instead of planning it again.
+    let source: Vec<Option<usize>> = jobs
+        .iter()
+        .map(|(k, planner)| {
+            let Entry::Ready(problem) = &entries[*k] else {
+                return None;
+            };
+            let other = (settings.lookup)(planner.as_deref()?)?.same_plan_as(problem)?;
+            jobs.iter()
+                .position(|(j, p)| j == k && p.as_deref() == Some(other))
+        })
+        .collect();
+    let needed: Vec<bool> = (0..jobs.len())
+        .map(|at| source.contains(&Some(at)))
+        .collect();
+    // Reports (trajectories included) are kept only where a later job takes them.
+    let planned: Vec<Option<(Outcome, Option<pipeline::Report>)>> = pool.install(|| {
+        (jobs.par_iter().zip(&source).zip(&needed))
+            .map(|(((k, planner), from), &needed)| {
+                from.is_none().then(|| {
+                    let (outcome, report) =
+                        run_job(&entries[*k], planner.as_deref(), settings, None);
+                    progress();
+                    (outcome, report.filter(|_| needed))
+                })
             })
+            .collect()
+    });
+    let outcomes: Vec<Outcome> = pool.install(|| {
+        (jobs.par_iter().zip(&source).enumerate())
+            .map(|(at, ((k, planner), from))| match from {
+                None => planned[at].as_ref().map(|(o, _)| o.clone()),
+                Some(j) => {
+                    let earlier = planned[*j].as_ref().and_then(|(_, r)| r.as_ref());
+                    let (outcome, _) = run_job(&entries[*k], planner.as_deref(), settings, earlier);
+                    progress();
+                    Some(outcome)
+                }
+            })
+            .map(|o| o.expect("every job planned or its source planned"))
             .collect()
     });
     let summary = match &settings.out {
@@ -270,22 +304,30 @@ pub fn is_one_component(name: &str) -> bool {
     )
 }
 
-fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome {
+/// Solve one job, or with `earlier` (the report of the planner whose plan this one's is) take
+/// that plan under this planner's name; its report too, when it planned.
+fn run_job(
+    entry: &Entry,
+    planner: Option<&str>,
+    settings: &Settings,
+    earlier: Option<&pipeline::Report>,
+) -> (Outcome, Option<pipeline::Report>) {
     let problem = match entry {
         Entry::Ready(p) => p,
         Entry::Refused(name, why) => {
-            return Outcome {
+            let outcome = Outcome {
                 row: SummaryRow::refused(name, planner.unwrap_or(DEFAULT_PLANNER), why.clone()),
                 text: format!("refused {why}\n"),
                 export_error: None,
-            }
+            };
+            return (outcome, None);
         }
     };
     let name = planner
         .or(problem.planner.as_deref())
         .unwrap_or(DEFAULT_PLANNER)
         .to_string();
-    let mut outcome = solve_one(problem, &name, settings);
+    let (mut outcome, report) = solve_one(problem, &name, settings, earlier);
     let expected = problem.expect.of(&name);
     let row = &mut outcome.row;
     row.expected = Some(expected);
@@ -296,21 +338,37 @@ fn run_job(entry: &Entry, planner: Option<&str>, settings: &Settings) -> Outcome
             row.status
         ));
     }
-    outcome
+    (outcome, report)
 }
 
-/// Plan, verify and export one problem with the planner `name`, catching a panic.
-fn solve_one(problem: &Problem, name: &str, settings: &Settings) -> Outcome {
+/// Plan, verify and export one problem with the planner `name` (or export `earlier`'s plan
+/// under its name), catching a panic.
+fn solve_one(
+    problem: &Problem,
+    name: &str,
+    settings: &Settings,
+    earlier: Option<&pipeline::Report>,
+) -> (Outcome, Option<pipeline::Report>) {
     let Some(p) = (settings.lookup)(name) else {
         let why = format!("planner: unknown planner '{name}' (the file's `planner`)");
-        return Outcome {
+        let outcome = Outcome {
             row: SummaryRow::refused(&problem.name, name, why.clone()),
             text: format!("{} [{name}]: {why}\n", problem.name),
             export_error: None,
         };
+        return (outcome, None);
     };
     let solved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        let report = pipeline::solve(problem, p.as_ref());
+        let report = match earlier {
+            Some(r) => pipeline::Report {
+                planner: name.to_string(),
+                notes: std::iter::once(format!("the plan of {} (planned once)", r.planner))
+                    .chain(r.notes.iter().cloned())
+                    .collect(),
+                ..r.clone()
+            },
+            None => pipeline::solve(problem, p.as_ref()),
+        };
         let exported = match &settings.out {
             Some(dir) => {
                 export::write_report_dir(&dir.join(&problem.name).join(name), problem, &report)
@@ -329,22 +387,24 @@ fn solve_one(problem: &Problem, name: &str, settings: &Settings) -> Outcome {
                 row.reason = format!("export: {why}");
                 text.push_str(&format!("  export failed: {why}\n"));
             }
-            Outcome {
+            let outcome = Outcome {
                 row,
                 text,
                 export_error,
-            }
+            };
+            (outcome, Some(report))
         }
         Err(panic) => {
             let msg = panic_message(panic.as_ref());
             let why = format!("the planner panicked: {msg}");
             let mut row = SummaryRow::refused(&problem.name, name, why.clone());
             row.status = Status::Failed;
-            Outcome {
+            let outcome = Outcome {
                 row,
                 text: format!("{} [{name}]: failed\n  reason: {why}\n", problem.name),
                 export_error: None,
-            }
+            };
+            (outcome, None)
         }
     }
 }

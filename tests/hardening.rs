@@ -519,6 +519,103 @@ fn a_planner_panic_fails_its_row_and_the_batch_goes_on() {
     assert_eq!(rows.len(), 4);
 }
 
+/// Counts its plans; otherwise relaxed.
+struct Counted;
+
+static COUNTED_PLANS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+impl magswarm::plan::Planner for Counted {
+    fn name(&self) -> &'static str {
+        "counted"
+    }
+    fn plan(
+        &self,
+        inst: &magswarm::plan::instance::Instance,
+    ) -> Result<magswarm::plan::Candidate, magswarm::plan::PlanError> {
+        COUNTED_PLANS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        magswarm::plan::relaxed::Relaxed::default().plan(inst)
+    }
+}
+
+/// Says its plan is `counted`'s, and plans nothing itself.
+struct Twin;
+
+impl magswarm::plan::Planner for Twin {
+    fn name(&self) -> &'static str {
+        "twin"
+    }
+    fn plan(
+        &self,
+        _: &magswarm::plan::instance::Instance,
+    ) -> Result<magswarm::plan::Candidate, magswarm::plan::PlanError> {
+        Err(magswarm::plan::PlanError::Failed(
+            "the twin plans nothing".into(),
+        ))
+    }
+    fn same_plan_as(&self, _: &magswarm::problem::Problem) -> Option<&'static str> {
+        Some("counted")
+    }
+}
+
+#[test]
+fn a_planner_whose_plan_is_another_listed_planners_takes_it_planned_once() {
+    let dir = Dir::new();
+    let a = dir.write("a.toml", &two_robots());
+    let b = dir.write("b.toml", &named("b"));
+    let settings = magswarm::batch::Settings {
+        planners: vec!["twin".into(), "counted".into()],
+        out: Some(dir.path().join("out")),
+        jobs: 2,
+        lookup: |name| match name {
+            "counted" => Some(Box::new(Counted)),
+            "twin" => Some(Box::new(Twin)),
+            other => magswarm::plan::planner(other),
+        },
+    };
+    let batch = magswarm::batch::solve(&[a, b], &settings, &|| {}).unwrap();
+    assert_eq!(COUNTED_PLANS.load(std::sync::atomic::Ordering::SeqCst), 2);
+    assert_eq!(batch.outcomes.len(), 4);
+    for pair in batch.outcomes.chunks(2) {
+        let (twin, counted) = (&pair[0].row, &pair[1].row);
+        assert_eq!(
+            (twin.planner.as_str(), counted.planner.as_str()),
+            ("twin", "counted")
+        );
+        assert_eq!(twin.status, magswarm::status::Status::Solved);
+        assert_eq!(twin.status, counted.status);
+        assert_eq!(twin.steps, counted.steps);
+        assert!(
+            pair[0].text.contains("the plan of counted (planned once)"),
+            "{}",
+            pair[0].text
+        );
+        let problem = &twin.problem;
+        let schedule = |planner: &str| {
+            std::fs::read(
+                dir.path()
+                    .join("out")
+                    .join(problem)
+                    .join(planner)
+                    .join("schedule.csv"),
+            )
+            .unwrap()
+        };
+        assert_eq!(schedule("twin"), schedule("counted"));
+    }
+    // Listed alone, the twin plans (and here fails) on its own.
+    let settings = magswarm::batch::Settings {
+        planners: vec!["twin".into()],
+        out: None,
+        ..settings
+    };
+    let a = dir.path().join("a.toml");
+    let batch = magswarm::batch::solve(&[a], &settings, &|| {}).unwrap();
+    assert_eq!(
+        batch.outcomes[0].row.status,
+        magswarm::status::Status::Failed
+    );
+}
+
 #[test]
 fn the_library_is_as_its_files_expect_and_a_surprise_exits_1() {
     let dir = Dir::new();

@@ -155,13 +155,22 @@ impl Planner for Maneuver {
         self.inner.whole_step_variants()
     }
 
+    /// With no obstacles, the plan is the inner planner's.
+    fn same_plan_as(&self, problem: &crate::problem::Problem) -> Option<&'static str> {
+        problem.obstacles.is_empty().then(|| self.inner.name())
+    }
+
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
+        if inst.obstacles.is_empty() {
+            let mut plan = self.inner.plan(inst)?;
+            let note = format!("no obstacles: {}'s plan", self.inner.name());
+            plan.notes.insert(0, note);
+            return Ok(plan);
+        }
         let n = inst.n();
         // The discrete choices, made without the obstacles.
         let inner = if open_slots(inst).is_empty() && !assignment_is_free(inst) {
             None
-        } else if inst.obstacles.is_empty() {
-            Some(self.inner.plan(inst)?)
         } else {
             let mut clear = inst.clone();
             clear.obstacles.clear();
@@ -171,21 +180,6 @@ impl Planner for Maneuver {
             Some(c) => c.choice.clone(),
             None => choices::choice(inst, &[], (0..n).collect()),
         };
-        if inst.obstacles.is_empty() {
-            let sol = continuous::solve(inst, &base)?;
-            // The inner planner's runners-up, to be made in whole steps as its own are.
-            let alternatives = inner.map(|c| c.alternatives).unwrap_or_default();
-            return Ok(Candidate {
-                choice: base,
-                continuous: sol,
-                step_bound: None,
-                error_bound: None,
-                exhaustive: false,
-                notes: Vec::new(),
-                alternatives,
-                stop: Default::default(),
-            });
-        }
         let margins: Vec<f64> = base.robots.iter().map(|r| inst.margin(r)).collect();
         let footprints: Vec<Footprint> = base.robots.iter().map(|r| r.footprint).collect();
         let clearance = inst.limits.obstacle_clearance_mm;

@@ -109,6 +109,13 @@ pub trait Planner: Sync {
     fn whole_step_variants(&self) -> Option<usize> {
         None
     }
+
+    /// The planner whose plan this one returns on `problem`, when it returns that planner's
+    /// by construction (and has the same whole-step settings): a batch running both plans
+    /// once and reports the plan under both names. Default `None`.
+    fn same_plan_as(&self, _problem: &crate::problem::Problem) -> Option<&'static str> {
+        None
+    }
 }
 
 /// Most robot-steps (robots x primitives) of a plan that is verified and exported; larger plans
