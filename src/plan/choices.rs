@@ -121,13 +121,83 @@ pub fn assign_max(weights: &[Vec<f64>]) -> Vec<usize> {
     pathfinding::kuhn_munkres::kuhn_munkres(&m).1
 }
 
-/// Expand kind counts into one column per robot of the inventory: the column's kind.
-pub fn kind_columns(inst: &Instance) -> Vec<usize> {
-    inst.kinds
-        .iter()
-        .enumerate()
-        .flat_map(|(k, item)| std::iter::repeat_n(k, item.count))
-        .collect()
+/// Maximum-weight choice of a kind for each row, kind k taken by at most `counts[k]` rows
+/// (`weights[row][kind]`; rows <= the counts' total): the assignment of [`assign_max`] over
+/// one column per robot of the inventory, found by successive shortest augmenting paths over
+/// the kinds instead, in O(rows^2 kinds^2), so that a thousand rows of a few kinds do not pay
+/// for a thousand columns. Weights are scaled to integers as there.
+pub fn assign_kinds(weights: &[Vec<f64>], counts: &[usize]) -> Vec<usize> {
+    let kinds = counts.len();
+    let w: Vec<Vec<i64>> = (weights.iter())
+        .map(|row| row.iter().map(|v| (v * 1e6).round() as i64).collect())
+        .collect();
+    let mut kind_of: Vec<usize> = Vec::with_capacity(w.len());
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); kinds];
+    for (r, row) in w.iter().enumerate() {
+        // move_loss[a][b]: the least weight lost moving a row of kind a to kind b, and that row.
+        let mut move_loss = vec![vec![None::<(i64, usize)>; kinds]; kinds];
+        for (a, rows) in members.iter().enumerate() {
+            for &q in rows {
+                for b in (0..kinds).filter(|&b| b != a) {
+                    let loss = w[q][a] - w[q][b];
+                    if move_loss[a][b].is_none_or(|(l, _)| loss < l) {
+                        move_loss[a][b] = Some((loss, q));
+                    }
+                }
+            }
+        }
+        // Bellman-Ford over the kinds from row r: cost[k] = least cost (negated weight) of r
+        // entering k, with the moves behind it. The assignment so far is optimal, so no cycle
+        // of moves gains.
+        let mut cost: Vec<Option<i64>> = (0..kinds).map(|k| Some(-row[k])).collect();
+        let mut from: Vec<Option<usize>> = vec![None; kinds];
+        for _ in 0..kinds {
+            let mut changed = false;
+            for a in 0..kinds {
+                let Some(ca) = cost[a] else { continue };
+                for b in (0..kinds).filter(|&b| b != a) {
+                    if let Some((loss, _)) = move_loss[a][b] {
+                        if cost[b].is_none_or(|cb| ca + loss < cb) {
+                            cost[b] = Some(ca + loss);
+                            from[b] = Some(a);
+                            changed = true;
+                        }
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let Some(end) = (0..kinds)
+            .filter(|&k| members[k].len() < counts[k])
+            .filter_map(|k| cost[k].map(|c| (c, k)))
+            .min()
+            .map(|(_, k)| k)
+        else {
+            // More rows than robots: the rest keep the first kind, as no column is left.
+            kind_of.push(0);
+            continue;
+        };
+        // Walk the moves back from the kind with room: each moved row leaves its kind for the
+        // next one along the path.
+        let mut b = end;
+        let mut guard = 0;
+        while let Some(a) = from[b] {
+            let (_, q) = move_loss[a][b].expect("a move on the path");
+            members[a].retain(|&x| x != q);
+            members[b].push(q);
+            kind_of[q] = b;
+            b = a;
+            guard += 1;
+            if guard > kinds {
+                break;
+            }
+        }
+        members[b].push(r);
+        kind_of.push(b);
+    }
+    kind_of
 }
 
 #[cfg(test)]
@@ -146,6 +216,50 @@ mod tests {
         sorted.sort();
         sorted.dedup();
         assert_eq!(sorted.len(), 120);
+    }
+
+    #[test]
+    fn kinds_by_shortest_paths_weigh_as_much_as_the_hungarian_over_robot_columns() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for case in 0..300 {
+            let kinds = rng.gen_range(1..=4);
+            let counts: Vec<usize> = (0..kinds).map(|_| rng.gen_range(0..=4)).collect();
+            let total: usize = counts.iter().sum();
+            if total == 0 {
+                continue;
+            }
+            let rows = rng.gen_range(1..=total);
+            // Coarse weights make ties, where the two may pick different but equal matchings.
+            let w: Vec<Vec<f64>> = (0..rows)
+                .map(|_| {
+                    (0..kinds)
+                        .map(|_| rng.gen_range(0..4) as f64 * 0.25)
+                        .collect()
+                })
+                .collect();
+            let kind_of = assign_kinds(&w, &counts);
+            let columns: Vec<usize> = (counts.iter().enumerate())
+                .flat_map(|(k, &c)| std::iter::repeat_n(k, c))
+                .collect();
+            let expanded: Vec<Vec<f64>> = (w.iter())
+                .map(|row| columns.iter().map(|&k| row[k]).collect())
+                .collect();
+            let hungarian = assign_max(&expanded);
+            let weight = |of: &dyn Fn(usize) -> usize| (0..rows).map(|r| w[r][of(r)]).sum::<f64>();
+            let ours = weight(&|r| kind_of[r]);
+            let theirs = weight(&|r| columns[hungarian[r]]);
+            assert!(
+                (ours - theirs).abs() < 1e-9,
+                "case {case}: {ours} against {theirs}"
+            );
+            for (k, &c) in counts.iter().enumerate() {
+                assert!(
+                    kind_of.iter().filter(|&&x| x == k).count() <= c,
+                    "case {case}"
+                );
+            }
+        }
     }
 
     #[test]

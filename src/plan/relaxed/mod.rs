@@ -7,7 +7,8 @@
 //! the products of the choice weights with a1 and a2 become variables of their own
 //! (`mu_ij = lambda_ij a1`, the perspective of the Birkhoff polytope). Every discrete choice is
 //! feasible in the sector holding its A (and m), so the least objective over the sectors is a
-//! lower bound over all choices. The best sectors' weights are rounded (Hungarian method),
+//! lower bound over all choices. The best sectors' weights are rounded (kinds by shortest
+//! augmenting paths over the kinds, vertices by the Hungarian method),
 //! the continuous part is re-solved for the rounded choice (the repair), and pairwise swaps
 //! improve it while they help. For small swarms whose exact plan is still above the
 //! relaxation's bound (or when every rounding fails), the choices are then taken as `exact`

@@ -2,7 +2,7 @@
 //! solutions best first, and their rounding to a discrete choice.
 
 use crate::geometry::Point;
-use crate::plan::choices::{self, assignment_is_free, kind_columns, open_slots};
+use crate::plan::choices::{self, assignment_is_free, open_slots};
 use crate::plan::continuous::{self, min_radius, start_in_region, Choice, EXACT_ERROR_SQ};
 use crate::plan::instance::Instance;
 use crate::sim::heading_vector;
@@ -379,19 +379,11 @@ pub(super) fn pose_constraints(
 /// Round a relaxed solution to a discrete choice.
 pub(super) fn round(inst: &Instance, r: &Relaxation) -> Choice {
     let n = inst.n();
-    let columns = kind_columns(inst);
     let kinds: Vec<usize> = if r.kind_weights.is_empty() {
         Vec::new()
     } else {
-        let w: Vec<Vec<f64>> = r
-            .kind_weights
-            .iter()
-            .map(|row| columns.iter().map(|&k| row[k]).collect())
-            .collect();
-        choices::assign_max(&w)
-            .into_iter()
-            .map(|col| columns[col])
-            .collect()
+        let counts: Vec<usize> = inst.kinds.iter().map(|k| k.count).collect();
+        choices::assign_kinds(&r.kind_weights, &counts)
     };
     let vertex_of = if r.vertex_weights.is_empty() {
         (0..n).collect()
