@@ -86,7 +86,8 @@ pub(super) fn relax(
     let c = prog.add_vars(2);
     let m = prog.add_vars(2);
     let p = prog.add_vars(2 * n);
-    let e = prog.add_vars(2 * n);
+    // Errors are variables only when they are the objective: a time goal has none.
+    let e = matches!(goal, Goal::Error).then(|| prog.add_vars(2 * n));
     prog.norm_le(
         (vec![(ta, 1.0)], 0.0),
         vec![(vec![(a, 1.0)], 0.0), (vec![(a + 1, 1.0)], 0.0)],
@@ -99,13 +100,12 @@ pub(super) fn relax(
         (vec![(tb0, 1.0)], 0.0),
         vec![(vec![(b0, 1.0)], 0.0), (vec![(b0 + 1, 1.0)], 0.0)],
     );
-    match goal {
-        Goal::Error => (0..2 * n).for_each(|k| prog.square_cost(e + k, 1.0)),
-        Goal::Time => {
+    match e {
+        Some(e) => (0..2 * n).for_each(|k| prog.square_cost(e + k, 1.0)),
+        None => {
             prog.cost(ta, inst.pivot_cost());
             prog.cost(tb, 1.0);
             prog.cost(tb0, 1.0);
-            (0..2 * n).for_each(|k| prog.eq(vec![(e + k, 1.0)], 0.0));
         }
     }
     // A in its sector, with the kind weights' perspective.
@@ -265,8 +265,10 @@ pub(super) fn relax(
                 (b + axis, t),
                 (b0 + axis, t),
                 (c + axis, -1.0),
-                (e + 2 * i + axis, -1.0),
             ];
+            if let Some(e) = e {
+                row.push((e + 2 * i + axis, -1.0));
+            }
             row.append(&mut pivot.clone());
             // Target term.
             if assign {
@@ -348,9 +350,9 @@ pub(super) fn relax(
                 .collect()
         })
         .collect();
-    let (error_sq, time) = match goal {
-        Goal::Error => ((0..2 * n).map(|k| x[e + k] * x[e + k]).sum(), None),
-        Goal::Time => (0.0, Some(inst.pivot_cost() * x[ta] + x[tb] + x[tb0])),
+    let (error_sq, time) = match e {
+        Some(e) => ((0..2 * n).map(|k| x[e + k] * x[e + k]).sum(), None),
+        None => (0.0, Some(inst.pivot_cost() * x[ta] + x[tb] + x[tb0])),
     };
     Some(Relaxation {
         error_sq,
