@@ -162,3 +162,27 @@ fn polygons_not_their_bounding_boxes() {
         check(file);
     }
 }
+
+#[test]
+fn without_obstacles_the_plan_is_relaxeds_bounds_included() {
+    let problem = magswarm::load_problem(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/triangle.toml"),
+    )
+    .unwrap();
+    assert!(problem.obstacles.is_empty());
+    let solve = |name: &str| pipeline::solve(&problem, plan::planner(name).unwrap().as_ref());
+    let (maneuver, relaxed) = (solve("maneuver"), solve("relaxed"));
+    assert_eq!(maneuver.status, Status::Solved, "{:?}", maneuver.reason);
+    assert_eq!(maneuver.status, relaxed.status);
+    let (m, r) = (maneuver.plan.unwrap(), relaxed.plan.unwrap());
+    assert_eq!(m.schedule.len(), r.schedule.len());
+    for (a, b) in m.starts.iter().zip(&r.starts) {
+        assert!((a - b).norm() < 1e-9, "{a} against {b}");
+    }
+    assert!(relaxed.lower_bound_s.is_some());
+    assert_eq!(maneuver.lower_bound_s, relaxed.lower_bound_s);
+    assert!(maneuver
+        .notes
+        .iter()
+        .any(|n| n.contains("no obstacles: relaxed's plan")));
+}
