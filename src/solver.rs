@@ -201,8 +201,13 @@ impl Program {
     /// Every number of the program and of the settings a solve depends on (not the time
     /// limit), as bits: equal keys, equal programs.
     fn key(&self, settings: &SolverSettings) -> Vec<u64> {
-        let mut key = vec![self.vars as u64, u64::from(settings.max_iter)];
-        key.extend(settings.direct_solve_method.bytes().map(u64::from));
+        let method = settings.direct_solve_method;
+        let mut key = vec![
+            self.vars as u64,
+            u64::from(settings.max_iter),
+            method.len() as u64,
+        ];
+        key.extend(method.bytes().map(u64::from));
         key.push(self.q.len() as u64);
         key.extend(self.q.iter().map(|v| v.to_bits()));
         key.push(self.p.len() as u64);
