@@ -145,6 +145,34 @@ fn relaxed_solves_the_exactly_reachable_library() {
 }
 
 #[test]
+fn hexagon_walks_first_from_starts_nearer_the_wall_than_a_turn_allows() {
+    // The start band reaches 4 mm from the lower wall; a turn in place there would sweep the
+    // footprint's reach (5.2 mm) into it, but a pivot walk away from it needs only its pivot
+    // step's room. Planning with the reach alone gave 26 steps.
+    let r = solve("hexagon.toml", "relaxed");
+    check_solved(&r, "hexagon.toml");
+    let plan = r.plan.as_ref().unwrap();
+    assert!(r.steps() < 26, "{} steps", r.steps());
+    let reach = 0.5 * 10f64.hypot(3.0);
+    assert!(
+        plan.starts.iter().any(|p| p.y < -60.0 + reach),
+        "no start nearer the wall than the reach: {:?}",
+        plan.starts
+    );
+    let first_tumble = plan
+        .schedule
+        .steps
+        .iter()
+        .position(|s| matches!(s.primitive, Primitive::Tumble { .. }));
+    let first_pivot = plan
+        .schedule
+        .steps
+        .iter()
+        .position(|s| matches!(s.primitive, Primitive::Pivot { .. }));
+    assert!(first_pivot < first_tumble, "{:?}", plan.schedule.steps);
+}
+
+#[test]
 fn given_starts_with_free_pose_are_approximate_and_verified() {
     for file in [
         "triangle_given.toml",

@@ -222,9 +222,21 @@ enum Carry {
     AfterWalks,
 }
 
+/// How far designed starts keep from the walls.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum StartRoom {
+    /// Every station's margin (reach plus zigzag), whatever the first primitive.
+    Reach,
+    /// The plan starts with a pivot walk from the initial heading, which lies along the
+    /// other axis: on this axis (0: x, 1: y) the starts keep only the room of a pivot step
+    /// ([`Instance::pivot_step_room`]); the first tumble leg is empty.
+    WalkFirst { axis: usize },
+}
+
 struct Model<'a> {
     inst: &'a Instance,
     choice: &'a Choice,
+    room: StartRoom,
     /// With a final place: which tumble legs before the last may carry the robots (see
     /// [`Carry`]).
     carry: Carry,
@@ -314,10 +326,25 @@ impl Model<'_> {
                 prog.norm_le((Vec::new(), error_sq.sqrt() * (1.0 + 1e-6) + 1e-6), parts);
             }
         }
+        if let StartRoom::WalkFirst { .. } = self.room {
+            let (first, _) = v.legs[0];
+            prog.eq(lin(&[(first, 1.0)]), 0.0);
+            prog.eq(lin(&[(first + 1, 1.0)]), 0.0);
+        }
         for (i, robot) in self.choice.robots.iter().enumerate() {
             let vk = inst.vertices[self.choice.vertex_of[i]];
             let mar = inst.margin(robot);
             let (lo, hi) = self.box_margin(mar);
+            // A designed start's box; with a walk first, wider across the initial heading.
+            let (start_lo, start_hi) = match (self.room, inst.slots[i].start) {
+                (StartRoom::WalkFirst { axis }, None) => {
+                    let (mut l, mut h) = (lo, hi);
+                    let (wl, wh) = self.box_margin(Instance::pivot_step_room(robot).min(mar));
+                    (l[axis], h[axis]) = (wl[axis], wh[axis]);
+                    (l, h)
+                }
+                _ => (lo, hi),
+            };
             for axis in 0..2 {
                 let p = v.p + 2 * i + axis;
                 // Station k: p + sum of the first k legs, scaled for this robot.
@@ -325,10 +352,11 @@ impl Model<'_> {
                 let mut stations = vec![station.clone()];
                 for (k, &(d, _)) in v.legs.iter().enumerate() {
                     station.push((d + axis, Self::leg_scale(robot, LEG_KINDS[k])));
-                    let (l, h) = if axis == 0 {
-                        (lo.x, hi.x)
+                    // The first leg is empty with a walk first: its end is the start.
+                    let (l, h) = if k == 0 {
+                        (start_lo[axis], start_hi[axis])
                     } else {
-                        (lo.y, hi.y)
+                        (lo[axis], hi[axis])
                     };
                     prog.bound_expr(station.clone(), l, h);
                     stations.push(station.clone());
@@ -341,8 +369,12 @@ impl Model<'_> {
                     } else {
                         (lo2.y, hi2.y)
                     };
-                    // A given start stays where it is: room only from the next station on.
-                    let first = usize::from(inst.slots[i].start.is_some());
+                    // A given start stays where it is: room only from the next station on;
+                    // with a walk first, the first tumble leg is empty.
+                    let first = match self.room {
+                        StartRoom::WalkFirst { .. } => 2,
+                        StartRoom::Reach => usize::from(inst.slots[i].start.is_some()),
+                    };
                     for k in (0..LEG_KINDS.len()).filter(|&k| !LEG_KINDS[k]) {
                         for at in [k, k + 1].into_iter().filter(|&at| at >= first) {
                             prog.bound_expr(stations[at].clone(), l, h);
@@ -378,7 +410,9 @@ impl Model<'_> {
                     prog.eq(lin(&[(px, 1.0)]), p0.x);
                     prog.eq(lin(&[(py, 1.0)]), p0.y);
                 }
-                (None, Some(region)) => start_in_region(&mut prog, region, px, py, lo, hi),
+                (None, Some(region)) => {
+                    start_in_region(&mut prog, region, px, py, start_lo, start_hi)
+                }
                 (None, None) => {}
             }
         }
@@ -389,10 +423,13 @@ impl Model<'_> {
             // Pivot walking forms the pattern and tumbling carries it: the pattern's centre
             // before the last tumble leg within the box, and (as `carry` asks) no tumble leg
             // between or before the walks.
-            let zero: &[usize] = match self.carry {
-                Carry::Free => &[],
-                Carry::NotBetweenWalks => &[2],
-                Carry::AfterWalks => &[0, 2],
+            let zero: &[usize] = match (self.carry, self.room) {
+                (Carry::Free, _) => &[],
+                // A walk first has the first leg empty already.
+                (Carry::NotBetweenWalks, _) | (Carry::AfterWalks, StartRoom::WalkFirst { .. }) => {
+                    &[2]
+                }
+                (Carry::AfterWalks, StartRoom::Reach) => &[0, 2],
             };
             for &k in zero {
                 let (leg, _) = v.legs[k];
@@ -716,6 +753,7 @@ pub fn min_error(
     let model = Model {
         inst,
         choice,
+        room: StartRoom::Reach,
         carry: Carry::Free,
         fixed_legs: &[],
     };
@@ -852,10 +890,23 @@ pub fn min_time_within(
     state: Linearisation,
     cutoff: Option<f64>,
 ) -> Result<Option<Continuous>, ContinuousFailure> {
+    min_time_in(inst, choice, error_sq, state, cutoff, StartRoom::Reach)
+}
+
+/// [`min_time_within`] with designed starts kept from the walls as `room` says.
+fn min_time_in(
+    inst: &Instance,
+    choice: &Choice,
+    error_sq: f64,
+    state: Linearisation,
+    cutoff: Option<f64>,
+    room: StartRoom,
+) -> Result<Option<Continuous>, ContinuousFailure> {
     let cutoff = cutoff.filter(|_| first_round_relaxes(inst));
     let model = |carry| Model {
         inst,
         choice,
+        room,
         carry,
         fixed_legs: &[],
     };
@@ -906,7 +957,70 @@ type VariantRule<'a> = (&'a [Leg], f64, bool, Option<bool>, Option<f64>);
 /// direction or aimed across the initial heading; and all the tumbling moved before the walks;
 /// for small swarms also fractional tumble legs rounded up and turned off their line (where
 /// rounded up along it they fail). The variants that solve, without repeats.
+///
+/// Where `sol` keeps a designed start at its margin from a wall across the initial heading,
+/// also the plan that walks first from the initial heading, with its starts nearer to that
+/// wall ([`StartRoom::WalkFirst`]), and its own variants.
 pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -> Vec<Continuous> {
+    let mut out = variants_in(inst, choice, sol, StartRoom::Reach);
+    if let Some(room) = walk_first(inst, choice, sol) {
+        let state = Linearisation::default();
+        if let Ok(Some(base)) = min_time_apart_in(inst, choice, sol.error_sq, state, None, room) {
+            out.extend(variants_in(inst, choice, &base, room));
+            out.push(base);
+        }
+    }
+    out
+}
+
+/// [`StartRoom::WalkFirst`] where it can shorten `sol`: the initial heading lies along an
+/// axis, and some designed start of `sol` is at its margin from a wall across it, where the
+/// start region reaches nearer to that wall and a pivot step needs less room.
+fn walk_first(inst: &Instance, choice: &Choice, sol: &Continuous) -> Option<StartRoom> {
+    let quarter = inst.heading_deg / 90.0;
+    let region = inst.start_region?;
+    if (quarter - quarter.round()).abs() > 1e-9 {
+        return None;
+    }
+    // Heading along x: the walk goes across it, along y.
+    let axis = if quarter.round().rem_euclid(2.0) == 0.0 {
+        1
+    } else {
+        0
+    };
+    let half = [inst.workspace.width / 2.0, inst.workspace.height / 2.0][axis];
+    let (lowest, highest) = match region {
+        StartRegion::Rectangle { min, max } => (min[axis], max[axis]),
+        StartRegion::Segment { from, to } => (from[axis].min(to[axis]), from[axis].max(to[axis])),
+    };
+    let pressed =
+        choice
+            .robots
+            .iter()
+            .zip(&sol.starts)
+            .zip(&inst.slots)
+            .any(|((robot, p), slot)| {
+                let limit = half - inst.margin(robot);
+                let beyond = if p[axis] > 0.0 {
+                    highest > limit
+                } else {
+                    lowest < -limit
+                };
+                slot.start.is_none()
+                    && Instance::pivot_step_room(robot) < half - limit - 1e-9
+                    && p[axis].abs() >= limit - 1e-6
+                    && beyond
+            });
+    pressed.then_some(StartRoom::WalkFirst { axis })
+}
+
+/// [`whole_step_variants`] with designed starts kept from the walls as `room` says.
+fn variants_in(
+    inst: &Instance,
+    choice: &Choice,
+    sol: &Continuous,
+    room: StartRoom,
+) -> Vec<Continuous> {
     // Shorter than this, a leg is solver noise and made empty.
     const NOISE: f64 = 1e-4;
     let w = inst.pivot_cost();
@@ -959,16 +1073,22 @@ pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -
             }
         }
     }
-    rules.push((&first, 0.0, false, None, None));
-    for aimed in [false, true] {
-        for up in [true, false] {
-            rules.push((&first, 0.0, aimed, Some(up), None));
+    // With a walk first, no tumbling moves before the walks.
+    let tumbles_first = room == StartRoom::Reach;
+    if tumbles_first {
+        rules.push((&first, 0.0, false, None, None));
+        for aimed in [false, true] {
+            for up in [true, false] {
+                rules.push((&first, 0.0, aimed, Some(up), None));
+            }
         }
     }
     if inst.n() <= TILTED_UP_TO {
         for side in [1.0, -1.0] {
             rules.push((&sol.legs, 0.0, false, Some(true), Some(side)));
-            rules.push((&first, 0.0, false, Some(true), Some(side)));
+            if tumbles_first {
+                rules.push((&first, 0.0, false, Some(true), Some(side)));
+            }
         }
     }
     // Each variant's legs, and for a turned one those of the variant that must have failed.
@@ -1058,7 +1178,7 @@ pub fn whole_step_variants(inst: &Instance, choice: &Choice, sol: &Continuous) -
         let base_solved =
             needs_failed.is_some_and(|base| solved.iter().any(|(f, s)| *f == base && s.is_some()));
         if !base_solved {
-            let found = solve_with_fixed_legs(inst, choice, sol.error_sq, &fixed);
+            let found = solve_with_fixed_legs(inst, choice, sol.error_sq, &fixed, room);
             solved.push((fixed, found));
         }
     }
@@ -1072,10 +1192,12 @@ fn solve_with_fixed_legs(
     choice: &Choice,
     error_sq: f64,
     fixed: &[(usize, LegRule)],
+    room: StartRoom,
 ) -> Option<Continuous> {
     let model = Model {
         inst,
         choice,
+        room,
         carry: Carry::Free,
         fixed_legs: fixed,
     };
@@ -1238,9 +1360,21 @@ pub fn min_time_apart(
     state: Linearisation,
     cutoff: Option<f64>,
 ) -> Result<Option<Continuous>, ContinuousFailure> {
+    min_time_apart_in(inst, choice, error_sq, state, cutoff, StartRoom::Reach)
+}
+
+/// [`min_time_apart`] with designed starts kept from the walls as `room` says.
+fn min_time_apart_in(
+    inst: &Instance,
+    choice: &Choice,
+    error_sq: f64,
+    state: Linearisation,
+    cutoff: Option<f64>,
+    room: StartRoom,
+) -> Result<Option<Continuous>, ContinuousFailure> {
     let designed = inst.slots.iter().any(|s| s.start.is_none());
     if error_sq > EXACT_ERROR_SQ || !designed || inst.n() > APART_UP_TO {
-        return min_time_within(inst, choice, error_sq, state, cutoff);
+        return min_time_in(inst, choice, error_sq, state, cutoff, room);
     }
     // The search's value bounds every time solve of the choice from below (its program
     // relaxes theirs, and the starts are kept apart over every side): past the cutoff, none
@@ -1252,7 +1386,7 @@ pub fn min_time_apart(
     if apart.as_ref().is_some_and(|(value, _)| *value >= enough) {
         return Ok(None);
     }
-    let first = min_time_within(inst, choice, error_sq, state.clone(), cutoff);
+    let first = min_time_in(inst, choice, error_sq, state.clone(), cutoff, room);
     let Some((value, sides)) = apart.filter(|_| !matches!(first, Ok(None))) else {
         return first;
     };
@@ -1260,12 +1394,13 @@ pub fn min_time_apart(
     if sides.is_empty() || first.as_ref().is_ok_and(|t| t.as_ref().is_some_and(near)) {
         return first;
     }
-    let seeded = min_time_within(
+    let seeded = min_time_in(
         inst,
         choice,
         error_sq,
         state.with_starts_apart(&sides),
         cutoff,
+        room,
     );
     match (first, seeded) {
         (Ok(Some(a)), Ok(Some(b))) if b.time_steps < a.time_steps => Ok(Some(b)),

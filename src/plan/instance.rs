@@ -221,9 +221,51 @@ impl Instance {
         0.5 * robot.footprint.length.hypot(robot.footprint.width)
     }
 
+    /// How far a robot's footprint reaches from its centre's line, toward the side it walks
+    /// away from, in a pivot step from rest: the part beyond the pivot (half the length less
+    /// half the pivot separation) swings about the pivot, within the distance of its far corner.
+    pub fn pivot_step_room(robot: &Robot) -> f64 {
+        let beyond = (0.5 * (robot.footprint.length - robot.primary_separation())).max(0.0);
+        beyond.hypot(0.5 * robot.footprint.width)
+    }
+
     /// Room a robot's centre keeps from the walls: its reach, plus how far a pivot walk's
     /// zigzag strays from its chord.
     pub fn margin(&self, robot: &Robot) -> f64 {
         Self::reach(robot) + robot.primary_separation() * self.zigzag()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::Design;
+    use crate::sim::rotate;
+
+    #[test]
+    fn a_pivot_step_from_rest_dips_no_farther_than_its_room_and_that_far() {
+        // Heading 0, P(S, +theta): the body turns about its south pivot, s / 2 behind the
+        // centre; its part behind the pivot swings toward -y.
+        for s in [3.0, 5.0, 7.0, 9.0] {
+            let robot = Design::Secondary.robot("r", s);
+            let room = Instance::pivot_step_room(&robot);
+            let (l, w) = (robot.footprint.length, robot.footprint.width);
+            let pivot = Point::new(-s / 2.0, 0.0);
+            let corners = [(-l, -w), (-l, w), (l, -w), (l, w)].map(|(x, y)| Point::new(x, y) / 2.0);
+            let mut lowest = f64::INFINITY;
+            for k in 0..=900 {
+                let theta = k as f64 * 0.1;
+                for c in corners {
+                    lowest = lowest.min((pivot + rotate(c - pivot, theta)).y);
+                }
+            }
+            assert!(
+                -lowest <= room + 1e-12,
+                "s = {s}: dips {} > {room}",
+                -lowest
+            );
+            assert!(-lowest >= room - 1e-3, "s = {s}: dips {} < {room}", -lowest);
+            assert!(room < Instance::reach(&robot));
+        }
     }
 }
