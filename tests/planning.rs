@@ -173,6 +173,27 @@ fn hexagon_walks_first_from_starts_nearer_the_wall_than_a_turn_allows() {
 }
 
 #[test]
+fn order_change_makes_its_fractional_tumble_legs_whole_runs() {
+    // Its fixed targets pin B = (7.5, 0) units, which the walls split over three tumble legs of
+    // 3.95, 1.70 and 1.85 units: made whole in balance (4, 2, 2 tumbles turned off the line),
+    // each is one run; fractional, each would be two runs and a turn (74 steps).
+    let r = solve("order_change.toml", "relaxed");
+    check_solved(&r, "order_change.toml");
+    let steps = &r.plan.as_ref().unwrap().schedule.steps;
+    let runs = steps
+        .iter()
+        .zip(steps.iter().skip(1))
+        .filter(|(a, b)| {
+            !matches!(a.primitive, Primitive::Tumble { .. })
+                && matches!(b.primitive, Primitive::Tumble { .. })
+        })
+        .count()
+        + usize::from(matches!(steps[0].primitive, Primitive::Tumble { .. }));
+    assert!(runs <= 3, "{runs} tumble runs");
+    assert!(r.steps() < 74, "{} steps", r.steps());
+}
+
+#[test]
 fn given_starts_with_free_pose_are_approximate_and_verified() {
     for file in [
         "triangle_given.toml",
