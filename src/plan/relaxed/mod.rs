@@ -29,7 +29,7 @@ use super::instance::Instance;
 use super::{Candidate, PlanError, Planner, Stop};
 use crate::robot::Robot;
 use continuous::better;
-use relaxation::{relax_all, round, Fixings, Sectors};
+use relaxation::{relax_all, relax_lazily, round, Fixings, Sectors};
 use search::{deeper_moves, dive, evaluate, evaluate_against, failure, fixed_choice, reassign};
 
 /// Settings of the relaxed planner.
@@ -303,7 +303,19 @@ impl Planner for Relaxed {
                 .collect();
             open.is_empty() || ts.iter().all(|&t| (t - ts[0]).abs() < 1e-12)
         };
-        let relaxations = relax_all(inst, &Fixings::none(inst), &sec);
+        // Past the swarms whose every sector is rounded, designed starts under a fixed
+        // assignment solve only the sectors that can be among the best.
+        let rounded = if n <= self.round_every_sector_up_to {
+            usize::MAX
+        } else {
+            self.rounded
+        };
+        let lazy = rounded != usize::MAX && !assign && inst.slots.iter().all(|s| s.start.is_none());
+        let (relaxations, unsolved_bound) = if lazy {
+            relax_lazily(inst, &Fixings::none(inst), &sec, rounded)
+        } else {
+            (relax_all(inst, &Fixings::none(inst), &sec), None)
+        };
         if relaxations.is_empty() {
             return Err(PlanError::Infeasible(
                 "the relaxation is infeasible: no choice of separations, assignment and pose meets the start region, workspace and pose bounds".into(),
@@ -315,7 +327,9 @@ impl Planner for Relaxed {
             .iter()
             .map(|r| r.error_sq)
             .fold(f64::INFINITY, f64::min);
-        let time_bound = relaxations[0].time;
+        let time_bound = relaxations[0]
+            .time
+            .map(|t| unsolved_bound.map_or(t, |b| t.min(b)));
         // Round the best sectors directly; dive for small swarms when that leaves a gap.
         let mut best: Option<(Choice, Continuous)> = None;
         // Every feasible rounding goes to the pool of runners-up as well.
@@ -329,11 +343,6 @@ impl Planner for Relaxed {
             }
         };
         // Small swarms can afford to round every sector's solution.
-        let rounded = if n <= self.round_every_sector_up_to {
-            relaxations.len()
-        } else {
-            self.rounded
-        };
         for r in relaxations.iter().take(rounded) {
             consider(round(inst, r), &mut best);
         }
@@ -359,8 +368,16 @@ impl Planner for Relaxed {
             }
         }
         if best.is_none() {
-            // Every rounding broke a non-convex constraint (robot distances): round the rest.
-            for r in relaxations.iter().skip(rounded) {
+            // Every rounding broke a non-convex constraint (robot distances): round the rest
+            // (every sector's, when only the best were solved).
+            let every;
+            let rest = if lazy {
+                every = relax_all(inst, &Fixings::none(inst), &sec);
+                &every
+            } else {
+                &relaxations
+            };
+            for r in rest.iter().skip(rounded) {
                 let choice = round(inst, r);
                 if let Some(sol) = evaluate(inst, &choice) {
                     best = Some((choice, sol));

@@ -72,7 +72,23 @@ pub(super) fn relax(
     sa: Option<&Sector>,
     sm: Option<(&Sector, f64)>,
 ) -> Option<Relaxation> {
+    relax_over(inst, fix, goal, sa, sm, None)
+}
+
+/// [`relax`] over the slots `only` marks (all when `None`): with the others' constraints and
+/// variables dropped (their kinds' counts then bound the kept slots' from above), a relaxation
+/// of the whole program, so its value bounds the sector's from below. The weights of the
+/// slots left out are zero. Not for a free assignment, whose vertex weights couple all slots.
+fn relax_over(
+    inst: &Instance,
+    fix: &Fixings,
+    goal: Goal,
+    sa: Option<&Sector>,
+    sm: Option<(&Sector, f64)>,
+    only: Option<&[bool]>,
+) -> Option<Relaxation> {
     let n = inst.n();
+    let kept = |i: usize| only.is_none_or(|o| o[i]);
     let open = open_slots(inst);
     let kinds = &inst.kinds;
     let assign = assignment_is_free(inst);
@@ -88,6 +104,15 @@ pub(super) fn relax(
     let p = prog.add_vars(2 * n);
     // Errors are variables only when they are the objective: a time goal has none.
     let e = matches!(goal, Goal::Error).then(|| prog.add_vars(2 * n));
+    // The starts of slots left out take no part.
+    for i in (0..n).filter(|&i| !kept(i)) {
+        prog.eq(vec![(p + 2 * i, 1.0)], 0.0);
+        prog.eq(vec![(p + 2 * i + 1, 1.0)], 0.0);
+        if let Some(e) = e {
+            prog.eq(vec![(e + 2 * i, 1.0)], 0.0);
+            prog.eq(vec![(e + 2 * i + 1, 1.0)], 0.0);
+        }
+    }
     prog.norm_le(
         (vec![(ta, 1.0)], 0.0),
         vec![(vec![(a, 1.0)], 0.0), (vec![(a + 1, 1.0)], 0.0)],
@@ -116,7 +141,11 @@ pub(super) fn relax(
         prog.ge(vec![(a12 + 1, 1.0)], 0.0);
         prog.eq(vec![(a, 1.0), (a12, -s.u1.x), (a12 + 1, -s.u2.x)], 0.0);
         prog.eq(vec![(a + 1, 1.0), (a12, -s.u1.y), (a12 + 1, -s.u2.y)], 0.0);
-        for _ in &open {
+        for &slot in &open {
+            if !kept(slot) {
+                mu.push(usize::MAX);
+                continue;
+            }
             let first = prog.add_vars(2 * kinds.len());
             for v in first..first + 2 * kinds.len() {
                 prog.ge(vec![(v, 1.0)], 0.0);
@@ -137,7 +166,11 @@ pub(super) fn relax(
         }
         for (j, kind) in kinds.iter().enumerate() {
             for half in 0..2 {
-                let mut row: Linear = mu.iter().map(|&f| (f + 2 * j + half, 1.0)).collect();
+                let mut row: Linear = mu
+                    .iter()
+                    .filter(|&&f| f != usize::MAX)
+                    .map(|&f| (f + 2 * j + half, 1.0))
+                    .collect();
                 row.push((a12 + half, -(kind.count as f64)));
                 prog.le(row, 0.0);
             }
@@ -234,7 +267,7 @@ pub(super) fn relax(
         .iter()
         .map(|k| Instance::reach(&k.prototype))
         .fold(f64::INFINITY, f64::min);
-    for (i, slot) in inst.slots.iter().enumerate() {
+    for (i, slot) in inst.slots.iter().enumerate().filter(|&(i, _)| kept(i)) {
         let (reach, t) = match &slot.robot {
             Some(r) => (Instance::reach(r), r.tumble_length),
             None => (reach_open, t_open),
@@ -337,7 +370,13 @@ pub(super) fn relax(
         .iter()
         .map(|&f| {
             (0..kinds.len())
-                .map(|j| x[f + 2 * j] + x[f + 2 * j + 1])
+                .map(|j| {
+                    if f == usize::MAX {
+                        0.0
+                    } else {
+                        x[f + 2 * j] + x[f + 2 * j + 1]
+                    }
+                })
                 .collect()
         })
         .collect();
@@ -455,6 +494,12 @@ pub(super) fn relax_all(inst: &Instance, fix: &Fixings, sec: &Sectors) -> Vec<Re
             Some(r)
         })
         .collect();
+    best_first(&mut out);
+    out
+}
+
+/// Exact sectors by time, then by error.
+fn best_first(out: &mut [Relaxation]) {
     let key = |r: &Relaxation| (r.time.is_none(), r.time.unwrap_or(0.0), r.error_sq);
     out.sort_by(|x, y| {
         let (kx, ky) = (key(x), key(y));
@@ -462,5 +507,123 @@ pub(super) fn relax_all(inst: &Instance, fix: &Fixings, sec: &Sectors) -> Vec<Re
             .then(kx.1.total_cmp(&ky.1))
             .then(kx.2.total_cmp(&ky.2))
     });
-    out
+}
+
+/// Relative margin within which a sector's lower bound counts as reaching a solved sector's
+/// time (the solver's accuracy is about 1e-8).
+const LAZY_TOLERANCE: f64 = 1e-6;
+
+/// The `need` best sectors' relaxations for designed starts under a fixed assignment, best
+/// first, without solving every sector: each sector first gets a lower bound, its program over
+/// the slots of the pattern's extreme vertices only ([`relax_over`], a few milliseconds where
+/// the whole program takes hundreds at 1,000 robots); sectors are then solved whole in the
+/// order of their bounds, `need` at a time, until every sector left has a bound within
+/// [`LAZY_TOLERANCE`] of the `need`-th best time solved. Also returns the least bound of the
+/// sectors left (none when none is left): with the best time solved, the least time over all
+/// sectors is at least the smaller of the two.
+pub(super) fn relax_lazily(
+    inst: &Instance,
+    fix: &Fixings,
+    sec: &Sectors,
+    need: usize,
+) -> (Vec<Relaxation>, Option<f64>) {
+    let only = extreme_slots(inst, EXTREME_DIRECTIONS);
+    let pairs: Vec<_> = sec
+        .a
+        .iter()
+        .flat_map(|sa| sec.m.iter().map(move |sm| (sa, sm)))
+        .collect();
+    let solve = |&(sa, sm): &(&Option<Sector>, &Option<(Sector, f64)>), only: Option<&[bool]>| {
+        let sm = sm.as_ref().map(|(s, h)| (s, *h));
+        relax_over(inst, fix, Goal::Time, sa.as_ref(), sm, only)
+    };
+    // A sector whose bound program is infeasible is infeasible.
+    let mut order: Vec<(f64, usize)> = pairs
+        .par_iter()
+        .enumerate()
+        .filter_map(|(k, pair)| Some((solve(pair, Some(&only))?.time?, k)))
+        .collect();
+    order.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    let need = need.max(1);
+    let mut solved: Vec<Relaxation> = Vec::new();
+    let mut at = 0;
+    while at < order.len() {
+        let batch = &order[at..(at + need).min(order.len())];
+        let mut more: Vec<Relaxation> = batch
+            .par_iter()
+            .filter_map(|&(_, k)| solve(&pairs[k], None))
+            .collect();
+        solved.append(&mut more);
+        at += batch.len();
+        best_first(&mut solved);
+        let reached = solved.get(need - 1).and_then(|r| r.time).is_some_and(|t| {
+            order[at..]
+                .iter()
+                .all(|&(bound, _)| bound >= t - LAZY_TOLERANCE * t.abs().max(1.0))
+        });
+        if reached {
+            break;
+        }
+    }
+    let left = order[at..].iter().map(|&(bound, _)| bound).reduce(f64::min);
+    (solved, left)
+}
+
+/// Directions along which [`relax_lazily`] takes the pattern's extreme vertices.
+const EXTREME_DIRECTIONS: usize = 16;
+
+/// Slots whose vertices lie farthest along each of `directions` directions around the circle
+/// (the vertex of slot i is i under a fixed assignment).
+fn extreme_slots(inst: &Instance, directions: usize) -> Vec<bool> {
+    let n = inst.n();
+    let mut only = vec![false; n];
+    for k in 0..directions {
+        let d = heading_vector(360.0 * k as f64 / directions as f64);
+        let along = |i: &usize| inst.vertices[*i].dot(&d);
+        if let Some(i) = (0..n).max_by(|a, b| along(a).total_cmp(&along(b))) {
+            only[i] = true;
+        }
+    }
+    only
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::{generate, InstanceKind};
+
+    #[test]
+    fn solving_the_best_sectors_lazily_finds_what_solving_every_sector_does() {
+        for (n, seed) in [(10, 1), (20, 2), (30, 3)] {
+            let inst = Instance::new(&generate(InstanceKind::Designed, n, seed).unwrap());
+            let (fix, sec) = (Fixings::none(&inst), Sectors::new(&inst, 8));
+            let every = relax_all(&inst, &fix, &sec);
+            let only = extreme_slots(&inst, EXTREME_DIRECTIONS);
+            // Each sector's program over the extreme slots bounds it from below.
+            for (sa, sm) in sec.a.iter().flat_map(|a| sec.m.iter().map(move |m| (a, m))) {
+                let sm = sm.as_ref().map(|(s, h)| (s, *h));
+                let full = relax(&inst, &fix, Goal::Time, sa.as_ref(), sm).unwrap();
+                let part = relax_over(&inst, &fix, Goal::Time, sa.as_ref(), sm, Some(&only));
+                let (full, part) = (full.time.unwrap(), part.unwrap().time.unwrap());
+                assert!(
+                    part <= full * (1.0 + 1e-7) + 1e-7,
+                    "n = {n}: {part} > {full}"
+                );
+            }
+            for need in [1, 2] {
+                let (best, left) = relax_lazily(&inst, &fix, &sec, need);
+                assert!(best.len() >= need && best.len() <= every.len());
+                for (a, b) in best.iter().zip(&every).take(need) {
+                    let (a, b) = (a.time.unwrap(), b.time.unwrap());
+                    assert!(
+                        (a - b).abs() <= 1e-6 * b.max(1.0),
+                        "n = {n}: {a} against {b}"
+                    );
+                }
+                // The least time over every sector is at least the bound it reports.
+                let least = best[0].time.unwrap().min(left.unwrap_or(f64::INFINITY));
+                assert!(least <= every[0].time.unwrap() * (1.0 + 1e-7) + 1e-7);
+            }
+        }
+    }
 }
