@@ -31,6 +31,7 @@ impl Fixings {
 }
 
 /// One sector's relaxed solution.
+#[derive(Clone)]
 pub(super) struct Relaxation {
     /// Least squared error in the sector (zero when the starts are designed).
     pub(super) error_sq: f64,
@@ -40,6 +41,10 @@ pub(super) struct Relaxation {
     pub(super) kind_weights: Vec<Vec<f64>>,
     /// Weight of vertex k for slot i.
     pub(super) vertex_weights: Vec<Vec<f64>>,
+    /// The solution's A, its tumbling (both tumble legs), and the pose's centre and `m`.
+    pub(super) a: Point,
+    pub(super) tumbling: Point,
+    pub(super) pose: (Point, Point),
 }
 
 #[derive(Clone, Copy)]
@@ -393,11 +398,15 @@ fn relax_over(
         Some(e) => ((0..2 * n).map(|k| x[e + k] * x[e + k]).sum(), None),
         None => (0.0, Some(inst.pivot_cost() * x[ta] + x[tb] + x[tb0])),
     };
+    let at = |k: usize| Point::new(x[k], x[k + 1]);
     Some(Relaxation {
         error_sq,
         time,
         kind_weights,
         vertex_weights,
+        a: at(a),
+        tumbling: at(b) + at(b0),
+        pose: (at(c), at(m)),
     })
 }
 
@@ -520,7 +529,9 @@ const LAZY_TOLERANCE: f64 = 1e-6;
 /// order of their bounds, `need` at a time, until every sector left has a bound within
 /// [`LAZY_TOLERANCE`] of the `need`-th best time solved. Also returns the least bound of the
 /// sectors left (none when none is left): with the best time solved, the least time over all
-/// sectors is at least the smaller of the two.
+/// sectors is at least the smaller of the two. Where the least bound's solution walks not at
+/// all and holds for every slot ([`translation_fits`]), it alone is returned, its kind weights
+/// zero: no sector is solved whole.
 pub(super) fn relax_lazily(
     inst: &Instance,
     fix: &Fixings,
@@ -538,12 +549,28 @@ pub(super) fn relax_lazily(
         relax_over(inst, fix, Goal::Time, sa.as_ref(), sm, only)
     };
     // A sector whose bound program is infeasible is infeasible.
-    let mut order: Vec<(f64, usize)> = pairs
+    let mut bounds: Vec<(f64, usize, Relaxation)> = pairs
         .par_iter()
         .enumerate()
-        .filter_map(|(k, pair)| Some((solve(pair, Some(&only))?.time?, k)))
+        .filter_map(|(k, pair)| {
+            let r = solve(pair, Some(&only))?;
+            Some((r.time?, k, r))
+        })
         .collect();
-    order.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    bounds.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    // The least bound's solution without walking, extended to every slot: the least time
+    // over all sectors, with no kind preferred.
+    if let Some((bound, _, least)) = bounds.first() {
+        if least.a.norm() <= TRANSLATION_TOLERANCE && translation_fits(inst, least) {
+            let kinds = inst.kinds.len();
+            let relaxation = Relaxation {
+                kind_weights: vec![vec![0.0; kinds]; least.kind_weights.len()],
+                ..least.clone()
+            };
+            return (vec![relaxation], Some(*bound));
+        }
+    }
+    let order: Vec<(f64, usize)> = bounds.iter().map(|&(t, k, _)| (t, k)).collect();
     let need = need.max(1);
     let mut solved: Vec<Relaxation> = Vec::new();
     let mut at = 0;
@@ -571,6 +598,60 @@ pub(super) fn relax_lazily(
 
 /// Directions along which [`relax_lazily`] takes the pattern's extreme vertices.
 const EXTREME_DIRECTIONS: usize = 16;
+
+/// Largest |A| (and slack, mm) at which a relaxed solution counts as walking not at all.
+const TRANSLATION_TOLERANCE: f64 = 1e-7;
+
+/// Whether the relaxed solution `r`, with no walking, holds for every slot (not only those its
+/// program kept): each slot's target `c + M(m) v_i` and its start `target - t_i B` (B the
+/// solution's tumbling) inside the workspace by the slot's reach, and the start in the start
+/// region. Then the solution extends to the whole program with the same time, whatever each
+/// slot's kind (A = 0 moves none of them).
+fn translation_fits(inst: &Instance, r: &Relaxation) -> bool {
+    let open = open_slots(inst);
+    let tol = TRANSLATION_TOLERANCE;
+    let t_open = inst
+        .kinds
+        .iter()
+        .map(|k| k.prototype.tumble_length)
+        .sum::<f64>()
+        / inst.kinds.len().max(1) as f64;
+    let reach_open = inst
+        .kinds
+        .iter()
+        .map(|k| Instance::reach(&k.prototype))
+        .fold(f64::INFINITY, f64::min);
+    let (c, m) = r.pose;
+    inst.slots.iter().enumerate().all(|(i, slot)| {
+        let (reach, t) = match &slot.robot {
+            Some(robot) => (Instance::reach(robot), robot.tumble_length),
+            None if open.contains(&i) => (reach_open, t_open),
+            None => return false,
+        };
+        let half = Point::new(
+            inst.workspace.width / 2.0 - reach,
+            inst.workspace.height / 2.0 - reach,
+        );
+        let inside = |q: Point| q.x.abs() <= half.x + tol && q.y.abs() <= half.y + tol;
+        let target = c + crate::plan::instance::similar(m, inst.vertices[i]);
+        let start = target - t * r.tumbling;
+        let in_region = match inst.start_region {
+            Some(crate::problem::StartRegion::Rectangle { min, max }) => {
+                start.x >= min.x - tol
+                    && start.x <= max.x + tol
+                    && start.y >= min.y - tol
+                    && start.y <= max.y + tol
+            }
+            Some(crate::problem::StartRegion::Segment { from, to }) => {
+                let d = to - from;
+                let along = (start - from).dot(&d) / d.norm_squared();
+                (from + along * d - start).norm() <= tol && (-tol..=1.0 + tol).contains(&along)
+            }
+            None => true,
+        };
+        slot.start.is_none() && inside(target) && inside(start) && in_region
+    })
+}
 
 /// Slots whose vertices lie farthest along each of `directions` directions around the circle
 /// (the vertex of slot i is i under a fixed assignment).
@@ -612,7 +693,18 @@ mod tests {
             }
             for need in [1, 2] {
                 let (best, left) = relax_lazily(&inst, &fix, &sec, need);
-                assert!(best.len() >= need && best.len() <= every.len());
+                // Fewer only where the least bound's solution walks not at all and holds for
+                // every slot: then it is the least time.
+                assert!(!best.is_empty() && best.len() <= every.len());
+                if best.len() < need {
+                    assert_eq!(best.len(), 1);
+                    assert!(best[0].a.norm() <= TRANSLATION_TOLERANCE);
+                    assert!(translation_fits(&inst, &best[0]));
+                    // Tumbled from a metre farther, the starts lie outside the workspace.
+                    let mut farther = best[0].clone();
+                    farther.tumbling += farther.tumbling.normalize() * 100.0;
+                    assert!(!translation_fits(&inst, &farther));
+                }
                 for (a, b) in best.iter().zip(&every).take(need) {
                     let (a, b) = (a.time.unwrap(), b.time.unwrap());
                     assert!(
