@@ -241,14 +241,14 @@ fn box_distance(a: (Point, Point), b: (Point, Point)) -> f64 {
     dx.hypot(dy)
 }
 
-/// Pairs of robots closer than `window`, found by a sweep along the axis of larger spread:
-/// calls `close(i, j, d)` for each such pair, `window` shrinking to what it returns.
-fn close_pairs(
-    pos: &[Point],
-    order: &mut Vec<usize>,
-    mut window: f64,
-    mut close: impl FnMut(usize, usize, f64) -> f64,
-) {
+/// The distance of a close pair of `pos` (infinite for fewer than two): an upper bound on the
+/// least distance, at most the diagonal of a cell of a grid with fewer cells than points (two
+/// share a cell), so that [`close_pairs`] then needs about a cell per point.
+fn some_close_pair(pos: &[Point]) -> f64 {
+    let n = pos.len();
+    if n < 2 {
+        return f64::INFINITY;
+    }
     let (lo, hi) = pos.iter().fold(
         (
             Point::repeat(f64::INFINITY),
@@ -256,18 +256,144 @@ fn close_pairs(
         ),
         |(lo, hi), p| (lo.inf(p), hi.sup(p)),
     );
-    let axis = usize::from(hi.y - lo.y > hi.x - lo.x);
-    order.clear();
-    order.extend(0..pos.len());
-    order.sort_unstable_by(|&a, &b| pos[a][axis].total_cmp(&pos[b][axis]));
-    for (k, &i) in order.iter().enumerate() {
-        for &j in &order[k + 1..] {
-            if pos[j][axis] - pos[i][axis] > window {
-                break;
+    let span = hi - lo;
+    if !(span.x.is_finite() && span.y.is_finite()) {
+        return f64::INFINITY;
+    }
+    let count = |w: f64, s: f64| (s / w).floor() + 1.0;
+    let mut width = (span.x * span.y / n as f64)
+        .sqrt()
+        .max(span.x.max(span.y) / n as f64);
+    if width <= 0.0 {
+        return 0.0;
+    }
+    while count(width, span.x) * count(width, span.y) >= n as f64 {
+        width *= 2.0;
+    }
+    let nx = count(width, span.x) as usize;
+    let mut by_cell: Vec<(usize, usize)> = pos
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let cx = ((p.x - lo.x) / width) as usize;
+            let cy = ((p.y - lo.y) / width) as usize;
+            (cy * nx + cx, i)
+        })
+        .collect();
+    by_cell.sort_unstable();
+    by_cell
+        .windows(2)
+        .filter(|w| w[0].0 == w[1].0)
+        .map(|w| (pos[w[0].1] - pos[w[1].1]).norm())
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Buffers of [`close_pairs`], kept from one sample to the next.
+#[derive(Default)]
+struct Cells {
+    /// Where each cell's robots start in `members` (one more entry than cells).
+    first: Vec<usize>,
+    /// Robots by cell, in index order within a cell.
+    members: Vec<usize>,
+    /// Each robot's cell.
+    cell_of: Vec<usize>,
+}
+
+/// Pairs of robots closer than `window`, found on a grid of cells at least `window` wide (a
+/// pair that close lies in one cell or in two neighbouring ones): calls `close(i, j, d)` for
+/// each such pair, `window` shrinking to what it returns. At most about a cell per robot.
+fn close_pairs(
+    pos: &[Point],
+    cells: &mut Cells,
+    mut window: f64,
+    mut close: impl FnMut(usize, usize, f64) -> f64,
+) {
+    let n = pos.len();
+    let (lo, hi) = pos.iter().fold(
+        (
+            Point::repeat(f64::INFINITY),
+            Point::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    );
+    let span = hi - lo;
+    // Cells per axis: `window` wide, fewer where that would make more than one per robot; one
+    // cell where the positions are not finite.
+    let most = n + 16;
+    let mut width = window.max(1e-9);
+    let count = |w: f64, s: f64| (s / w).floor() + 1.0;
+    if !(span.x.is_finite() && span.y.is_finite()) {
+        width = f64::INFINITY;
+    } else {
+        while count(width, span.x) * count(width, span.y) > most as f64 {
+            width *= 2.0;
+        }
+    }
+    let (nx, ny) = if width.is_finite() {
+        (count(width, span.x) as usize, count(width, span.y) as usize)
+    } else {
+        (1, 1)
+    };
+    let cell = |p: Point| -> usize {
+        if nx * ny == 1 {
+            return 0;
+        }
+        let cx = (((p.x - lo.x) / width) as usize).min(nx - 1);
+        let cy = (((p.y - lo.y) / width) as usize).min(ny - 1);
+        cy * nx + cx
+    };
+    // Robots by cell (a counting sort, so index order within each cell).
+    cells.first.clear();
+    cells.first.resize(nx * ny + 1, 0);
+    cells.cell_of.clear();
+    cells.cell_of.extend(pos.iter().map(|&p| cell(p)));
+    for &c in &cells.cell_of {
+        cells.first[c + 1] += 1;
+    }
+    for c in 0..nx * ny {
+        cells.first[c + 1] += cells.first[c];
+    }
+    cells.members.clear();
+    cells.members.resize(n, 0);
+    let mut next = cells.first[..nx * ny].to_vec();
+    for (i, &c) in cells.cell_of.iter().enumerate() {
+        cells.members[next[c]] = i;
+        next[c] += 1;
+    }
+    let Cells { first, members, .. } = &*cells;
+    let in_cell = |c: usize| &members[first[c]..first[c + 1]];
+    for cy in 0..ny {
+        for cx in 0..nx {
+            let here = in_cell(cy * nx + cx);
+            if here.is_empty() {
+                continue;
             }
-            let d = (pos[i] - pos[j]).norm();
-            if d <= window {
-                window = close(i.min(j), i.max(j), d);
+            // This cell's own pairs, then those with the neighbours after it (right, and the
+            // row above from left to right): each neighbouring pair of cells once.
+            let after = [(1, 0), (-1, 1), (0, 1), (1, 1)].into_iter().filter_map(
+                |(dx, dy): (isize, isize)| {
+                    let (x, y) = (cx as isize + dx, cy as isize + dy);
+                    (x >= 0 && (x as usize) < nx && (y as usize) < ny)
+                        .then(|| y as usize * nx + x as usize)
+                },
+            );
+            for (k, &i) in here.iter().enumerate() {
+                for &j in &here[k + 1..] {
+                    let d = (pos[i] - pos[j]).norm();
+                    if d <= window {
+                        window = close(i.min(j), i.max(j), d);
+                    }
+                }
+            }
+            for other in after {
+                for &i in here {
+                    for &j in in_cell(other) {
+                        let d = (pos[i] - pos[j]).norm();
+                        if d <= window {
+                            window = close(i.min(j), i.max(j), d);
+                        }
+                    }
+                }
             }
         }
     }
@@ -367,18 +493,22 @@ pub fn verify(
     let ws = req.workspace;
     let obstacle_boxes: Vec<(Point, Point)> =
         req.obstacles.iter().map(|o| o.polygon.bounds()).collect();
-    let mut order = Vec::with_capacity(robots.len());
+    let mut cells = Cells::default();
     let mut distance_noted = false;
     Simulator::new(robots).for_each_sample(start, schedule, SAMPLES_PER_STEP, |sample| {
         let pos = &sample.positions;
         // Pairs closer than the smallest distance so far, or than the minimum until a
         // violation of it is noted.
-        let window = if distance_noted {
+        let mut window = if distance_noted {
             min_pair
         } else {
             min_pair.max(r)
         };
-        close_pairs(pos, &mut order, window, |i, j, d| {
+        // Before any pair is seen, the distance of any pair bounds the least from above.
+        if window.is_infinite() {
+            window = some_close_pair(pos).max(r);
+        }
+        close_pairs(pos, &mut cells, window, |i, j, d| {
             min_pair = min_pair.min(d);
             if d < r - 1e-9 && !distance_noted {
                 note(
@@ -489,4 +619,59 @@ pub fn verify(
         },
         Trajectory { samples: kept },
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn the_grid_finds_every_pair_within_the_window_as_comparing_all_would() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut cells = Cells::default();
+        for case in 0..200 {
+            let n = rng.gen_range(0..60);
+            let spread = [1.0, 30.0, 500.0][case % 3];
+            let mut pos: Vec<Point> = (0..n)
+                .map(|_| Point::new(rng.gen_range(-spread..spread), rng.gen_range(0.0..spread)))
+                .collect();
+            // Some on one line, some on one spot.
+            if case % 5 == 0 && n > 2 {
+                pos[1] = pos[0];
+                pos[2].y = pos[0].y;
+            }
+            let window = [0.0, 3.0, 11.0, f64::INFINITY][case % 4];
+            let mut found = Vec::new();
+            close_pairs(&pos, &mut cells, window, |i, j, d| {
+                found.push((i, j, d));
+                window
+            });
+            found.sort_by_key(|&(i, j, _)| (i, j));
+            let mut all = Vec::new();
+            for i in 0..n {
+                for j in i + 1..n {
+                    let d = (pos[i] - pos[j]).norm();
+                    if d <= window {
+                        all.push((i, j, d));
+                    }
+                }
+            }
+            let pairs =
+                |v: &[(usize, usize, f64)]| v.iter().map(|&(i, j, _)| (i, j)).collect::<Vec<_>>();
+            assert_eq!(
+                pairs(&found),
+                pairs(&all),
+                "case {case}: n = {n}, window {window}"
+            );
+            for (a, b) in found.iter().zip(&all) {
+                assert!(
+                    (a.2 - b.2).abs() <= 1e-12,
+                    "case {case}: {} against {}",
+                    a.2,
+                    b.2
+                );
+            }
+        }
+    }
 }
