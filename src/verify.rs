@@ -249,13 +249,7 @@ fn some_close_pair(pos: &[Point]) -> f64 {
     if n < 2 {
         return f64::INFINITY;
     }
-    let (lo, hi) = pos.iter().fold(
-        (
-            Point::repeat(f64::INFINITY),
-            Point::repeat(f64::NEG_INFINITY),
-        ),
-        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-    );
+    let (lo, hi) = crate::geometry::bounding_box(pos);
     let span = hi - lo;
     if !(span.x.is_finite() && span.y.is_finite()) {
         return f64::INFINITY;
@@ -297,6 +291,8 @@ struct Cells {
     members: Vec<usize>,
     /// Each robot's cell.
     cell_of: Vec<usize>,
+    /// Where the next robot of each cell goes while `members` is filled.
+    next: Vec<usize>,
 }
 
 /// Pairs of robots closer than `window`, found on a grid of cells at least `window` wide (a
@@ -309,13 +305,7 @@ fn close_pairs(
     mut close: impl FnMut(usize, usize, f64) -> f64,
 ) {
     let n = pos.len();
-    let (lo, hi) = pos.iter().fold(
-        (
-            Point::repeat(f64::INFINITY),
-            Point::repeat(f64::NEG_INFINITY),
-        ),
-        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-    );
+    let (lo, hi) = crate::geometry::bounding_box(pos);
     let span = hi - lo;
     // Cells per axis: `window` wide, fewer where that would make more than one per robot; one
     // cell where the positions are not finite.
@@ -355,10 +345,11 @@ fn close_pairs(
     }
     cells.members.clear();
     cells.members.resize(n, 0);
-    let mut next = cells.first[..nx * ny].to_vec();
+    cells.next.clear();
+    cells.next.extend_from_slice(&cells.first[..nx * ny]);
     for (i, &c) in cells.cell_of.iter().enumerate() {
-        cells.members[next[c]] = i;
-        next[c] += 1;
+        cells.members[cells.next[c]] = i;
+        cells.next[c] += 1;
     }
     let Cells { first, members, .. } = &*cells;
     let in_cell = |c: usize| &members[first[c]..first[c + 1]];

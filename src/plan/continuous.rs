@@ -1001,14 +1001,15 @@ fn walk_first(inst: &Instance, choice: &Choice, sol: &Continuous) -> Option<Star
             .zip(&sol.starts)
             .zip(&inst.slots)
             .any(|((robot, p), slot)| {
-                let limit = half - inst.margin(robot);
+                let mar = inst.margin(robot);
+                let limit = half - mar;
                 let beyond = if p[axis] > 0.0 {
                     highest > limit
                 } else {
                     lowest < -limit
                 };
                 slot.start.is_none()
-                    && Instance::pivot_step_room(robot) < half - limit - 1e-9
+                    && Instance::pivot_step_room(robot) < mar - 1e-9
                     && p[axis].abs() >= limit - 1e-6
                     && beyond
             });

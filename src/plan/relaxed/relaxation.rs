@@ -250,11 +250,7 @@ fn relax_over(
     }
     prog.bound(c, inst.centre.x.min, inst.centre.x.max);
     prog.bound(c + 1, inst.centre.y.min, inst.centre.y.max);
-    let t_open = if open.is_empty() {
-        0.0
-    } else {
-        kinds.iter().map(|k| k.prototype.tumble_length).sum::<f64>() / kinds.len() as f64
-    };
+    let (reach_open, t_open) = open_slot_room(inst);
     if let Some(fc) = inst.formation_centre {
         let t = (0..n)
             .map(|i| {
@@ -268,10 +264,6 @@ fn relax_over(
         prog.bound_expr(vec![(c, 1.0), (b, -t)], fc.x.min, fc.x.max);
         prog.bound_expr(vec![(c + 1, 1.0), (b + 1, -t)], fc.y.min, fc.y.max);
     }
-    let reach_open = kinds
-        .iter()
-        .map(|k| Instance::reach(&k.prototype))
-        .fold(f64::INFINITY, f64::min);
     for (i, slot) in inst.slots.iter().enumerate().filter(|&(i, _)| kept(i)) {
         let (reach, t) = match &slot.robot {
             Some(r) => (Instance::reach(r), r.tumble_length),
@@ -596,6 +588,22 @@ pub(super) fn relax_lazily(
     (solved, left)
 }
 
+/// What the relaxation gives a slot whose kind is open: the least reach of the inventory's
+/// kinds and their mean tumble length (0 without kinds).
+fn open_slot_room(inst: &Instance) -> (f64, f64) {
+    let kinds = &inst.kinds;
+    let reach = kinds
+        .iter()
+        .map(|k| Instance::reach(&k.prototype))
+        .fold(f64::INFINITY, f64::min);
+    let tumble = if kinds.is_empty() {
+        0.0
+    } else {
+        kinds.iter().map(|k| k.prototype.tumble_length).sum::<f64>() / kinds.len() as f64
+    };
+    (reach, tumble)
+}
+
 /// Directions along which [`relax_lazily`] takes the pattern's extreme vertices.
 const EXTREME_DIRECTIONS: usize = 16;
 
@@ -608,25 +616,13 @@ const TRANSLATION_TOLERANCE: f64 = 1e-7;
 /// region. Then the solution extends to the whole program with the same time, whatever each
 /// slot's kind (A = 0 moves none of them).
 fn translation_fits(inst: &Instance, r: &Relaxation) -> bool {
-    let open = open_slots(inst);
     let tol = TRANSLATION_TOLERANCE;
-    let t_open = inst
-        .kinds
-        .iter()
-        .map(|k| k.prototype.tumble_length)
-        .sum::<f64>()
-        / inst.kinds.len().max(1) as f64;
-    let reach_open = inst
-        .kinds
-        .iter()
-        .map(|k| Instance::reach(&k.prototype))
-        .fold(f64::INFINITY, f64::min);
+    let (reach_open, t_open) = open_slot_room(inst);
     let (c, m) = r.pose;
     inst.slots.iter().enumerate().all(|(i, slot)| {
         let (reach, t) = match &slot.robot {
             Some(robot) => (Instance::reach(robot), robot.tumble_length),
-            None if open.contains(&i) => (reach_open, t_open),
-            None => return false,
+            None => (reach_open, t_open),
         };
         let half = Point::new(
             inst.workspace.width / 2.0 - reach,
