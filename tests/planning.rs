@@ -375,7 +375,10 @@ fn the_duration_bound_counts_the_whole_steps_of_the_displacement() {
     // Two robots (s = 3 and 9, t = 10) with given starts and fixed targets reached by the unit
     // displacements A = (1, 0), B = (0, 2.5): rank 4, so A and B are the only ones. With
     // theta_max = 45 deg a pivot step moves a unit robot at most sin(22.5 deg) = 0.383, so
-    // ceil(1 / 0.383) = 3 pivot steps; |B| = 2.5 needs 3 tumbles: 6 steps, 3 s at 2 Hz.
+    // ceil(1 / 0.383) = 3 pivot steps; |B| = 2.5 needs 3 tumbles: 6 primitives. Each step
+    // moves A at right angles to its mean heading, and from heading 0 three steps at 87 % of
+    // their reach along x cannot swing it near 90 degrees: those 6 need a turn (the bound's
+    // turn-free cut), 7 steps, 3.5 s at 2 Hz.
     let starts = [(-20.0, -20.0), (20.0, -20.0)];
     let seps = [3.0, 9.0];
     let mut toml = String::from("format = 1\n[swarm]\n");
@@ -395,7 +398,7 @@ fn the_duration_bound_counts_the_whole_steps_of_the_displacement() {
         let r = pipeline::solve(&problem, plan::planner(name).unwrap().as_ref());
         assert_eq!(r.status, Status::Solved, "{name}: {:?}", r.reason);
         let lb = r.lower_bound_s.expect("a proven bound");
-        assert!((lb - 3.0).abs() < 1e-9, "{name}: bound {lb} s");
+        assert!((lb - 3.5).abs() < 1e-9, "{name}: bound {lb} s");
         assert!(r.duration_s() >= lb - 1e-9);
         let gap = r.gap.unwrap();
         assert!((gap - (r.duration_s() - lb) / r.duration_s()).abs() < 1e-12);

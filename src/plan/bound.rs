@@ -4,7 +4,8 @@
 //! moves a unit robot at most `sin(theta_max / 2)`, so a schedule needs at least
 //! `M >= |A| / sin(theta_max / 2)` pivot steps, and none only when `A = 0`; each tumble moves
 //! it exactly one unit, so it needs `K >= |B|` tumbles, and none only when `B = 0`. Turns are
-//! counted as zero. Over every (A, B) the problem allows (given or designed starts, the pattern's
+//! counted as zero, except that when every plan of the least count must turn, one is added
+//! ([`needs_a_turn`]). Over every (A, B) the problem allows (given or designed starts, the pattern's
 //! pose ranges, the start region, every robot inside the workspace at its start and at its end,
 //! and the error ball of the plan being bounded), the least `K + M` is a bound on the number of
 //! primitives of any plan, hence on its duration.
@@ -194,7 +195,13 @@ pub fn least_step_bound(
     };
     let pieces: Vec<Part> = choices
         .iter()
-        .flat_map(|&choice| sectors.iter().map(move |&sector| Part { choice, sector }))
+        .flat_map(|&choice| {
+            sectors.iter().map(move |&sector| Part {
+                choice,
+                sector,
+                aim: None,
+            })
+        })
         .collect();
     let mut values = match known {
         Some(values) => values,
@@ -250,7 +257,201 @@ pub fn least_step_bound(
             best = Some(best.map_or(found, |b| b.min(found)));
         }
     }
-    Ok(best)
+    let Some(n) = best else {
+        return Ok(None);
+    };
+    // Every piece that n primitives may serve: one more when each of them needs a turn.
+    let limit = n as f64 + ROUNDING_SLACK;
+    values.solve_below(inst, &pieces, limit, 0);
+    let mut tight: Vec<(usize, f64)> = Vec::new();
+    for k in 0..pieces.len() {
+        match values.get(k) {
+            Some(Ok((v, b_star))) if v - ROUNDING_SLACK <= limit => tight.push((k, *b_star)),
+            Some(Err(e)) if *e != BoundFailure::Infeasible => return Ok(Some(n)),
+            _ => {}
+        }
+    }
+    let turns = tight.len() <= AIM_PIECES
+        && tight.par_iter().all(|&(k, b_star)| {
+            every_tight_plan_turns(inst, pieces[k], error_sq, b_star, n).unwrap_or(false)
+        });
+    Ok(Some(n + usize::from(turns)))
+}
+
+/// Widest sector of A's directions a turn-free schedule is first examined over (deg).
+const AIM_SECTOR_DEG: f64 = 30.0;
+
+/// Narrowest sector of A's directions [`needs_a_turn`] splits down to (deg).
+const AIM_MIN_DEG: f64 = 1.0;
+
+/// Most sectors [`needs_a_turn`] examines for one tumble count before it gives up.
+const AIM_SECTORS: usize = 160;
+
+/// Most pieces whose tight tumble counts are examined for a turn ([`least_step_bound`]).
+const AIM_PIECES: usize = 64;
+
+/// Whether no schedule of `part` with exactly `k` tumbles, `m` pivot steps and no turn
+/// reaches the allowed set (`Ok(false)`: not shown). Without turns, the heading changes only
+/// by the pivot steps' sweeps and the tumbles' half turns:
+/// - Pivot step j moves the unit robot by `d_j`, `|d_j| <= sin(theta_max / 2)`, at right
+///   angles to its mean heading. With A in a sector of width `w` about `alpha` and `|A| >=
+///   g` there, `sum_j |d_j| cos(beta_j) = |A|` (beta_j: d_j's angle from A) gives
+///   `sum_j (1 - cos beta_j) <= m - g / sin(theta_max / 2) = E`, so every mean heading lies
+///   within `acos(1 - E) + w / 2` of the line `alpha + 90`, and every heading between
+///   primitives (the first step's start is the initial heading) within `gamma = acos(1 - E) +
+///   w / 2 + theta_max / 2` of it.
+/// - Each tumble moves B by a unit vector along the heading then, so `|B . u(alpha)| <= k
+///   sin(gamma)`; that raises g, and so on.
+/// - Without pivot steps, A = 0 and every tumble runs along the initial heading's line.
+///
+/// A sector is closed when its program is infeasible, needs more than `m` steps, or its lines
+/// miss the initial heading; sectors are split until `gamma` is below 90 degrees and the
+/// cuts stop rising.
+fn needs_a_turn(
+    inst: &Instance,
+    part: Part,
+    error_sq: f64,
+    k: usize,
+    m: usize,
+) -> Result<bool, BoundFailure> {
+    let w = inst.pivot_cost();
+    let heading = inst.heading_deg;
+    let half_sweep = 0.5 * inst.limits.sweep_max_deg;
+    // The least |A| with the aim, or `None` when it needs more than m pivot steps.
+    let least_a = |aim: Aim| -> Result<Option<f64>, BoundFailure> {
+        let part = Part {
+            aim: Some(aim),
+            ..part
+        };
+        let root = match solve(inst, part, error_sq, Goal::Tumbles(k)) {
+            Ok(root) => root,
+            Err(BoundFailure::Infeasible) => return Ok(None),
+            Err(e) => return Err(e),
+        };
+        let enough = (m as f64 + 2.0 * ROUNDING_SLACK) / w;
+        let goal = Goal::Tumbles(k);
+        let g = match kept_apart(inst, part, error_sq, goal, root, enough, APART_SOLVES) {
+            Ok((g, _)) => g,
+            Err(BoundFailure::Infeasible) => return Ok(None),
+            Err(e) => return Err(e),
+        };
+        Ok((w * g - ROUNDING_SLACK <= m as f64).then_some(g))
+    };
+    let slack = |b: f64| b * (1.0 + 1e-9) + 1e-9;
+    if m == 0 {
+        let aim = Aim {
+            a_deg: None,
+            across_deg: heading + 90.0,
+            b_across: slack(0.0),
+        };
+        return Ok(least_a(aim)?.is_none());
+    }
+    let count = (360.0 / AIM_SECTOR_DEG).ceil() as usize;
+    let width = 360.0 / count as f64;
+    let mut open: Vec<(f64, f64)> = (0..count)
+        .map(|q| (q as f64 * width, (q + 1) as f64 * width))
+        .collect();
+    let mut examined = 0;
+    while let Some((from, to)) = open.pop() {
+        examined += 1;
+        if examined > AIM_SECTORS {
+            return Ok(false);
+        }
+        let (mid, half_width) = (0.5 * (from + to), 0.5 * (to - from));
+        let mut b_across = f64::INFINITY;
+        let split = loop {
+            let aim = Aim {
+                a_deg: Some((from, to)),
+                across_deg: mid,
+                b_across,
+            };
+            let Some(g) = least_a(aim)? else {
+                break false;
+            };
+            let e = m as f64 - (w * g - ROUNDING_SLACK);
+            let beta = (1.0 - e).clamp(-1.0, 1.0).acos().to_degrees();
+            let spread = beta + half_sweep;
+            let gamma = spread + half_width;
+            if gamma >= 90.0 {
+                if spread < 90.0 {
+                    break true;
+                }
+                return Ok(false);
+            }
+            // The initial heading starts the first pivot step.
+            let off = (heading - mid - 90.0).rem_euclid(180.0);
+            if off.min(180.0 - off) > gamma {
+                break false;
+            }
+            let next = slack(k as f64 * gamma.to_radians().sin());
+            if next >= b_across * (1.0 - 1e-6) {
+                break true;
+            }
+            b_across = next;
+        };
+        if split {
+            if 2.0 * half_width <= AIM_MIN_DEG {
+                return Ok(false);
+            }
+            open.push((from, mid));
+            open.push((mid, to));
+        }
+    }
+    Ok(true)
+}
+
+/// Whether every schedule of `part` with `n` primitives (pivot steps and tumbles) has a
+/// turn: each tumble count `k` at which `n` primitives suffice is ruled out without turns
+/// ([`needs_a_turn`]). The counts are scanned outward from the continuous optimum's `b_star`
+/// while h(K), convex in K, stays at most `n`. `Ok(false)`: not shown.
+fn every_tight_plan_turns(
+    inst: &Instance,
+    part: Part,
+    error_sq: f64,
+    b_star: f64,
+    n: usize,
+) -> Result<bool, BoundFailure> {
+    // A robot with another pivot mode moves A by other lengths.
+    if part
+        .choice
+        .robots
+        .iter()
+        .any(|r| r.pivot_separations.len() != 1)
+    {
+        return Ok(false);
+    }
+    let floor = pivot_floor(inst, part, error_sq)?;
+    // Whether k tumbles are ruled out at n primitives, and whether h(k) passed n.
+    let check = |k: usize| -> Result<(bool, bool), BoundFailure> {
+        let Some((total, h)) = tumble_total(inst, part, error_sq, floor, k, n + 1)? else {
+            return Ok((true, false));
+        };
+        let past = h - ROUNDING_SLACK > n as f64;
+        Ok((
+            total > n || needs_a_turn(inst, part, error_sq, k, n - k)?,
+            past,
+        ))
+    };
+    let below = ((b_star - ROUNDING_SLACK).floor().max(0.0) as usize).min(n);
+    for k in (0..=below).rev() {
+        let (ruled_out, past) = check(k)?;
+        if !ruled_out {
+            return Ok(false);
+        }
+        if past {
+            break;
+        }
+    }
+    for k in below + 1..=n {
+        let (ruled_out, past) = check(k)?;
+        if !ruled_out {
+            return Ok(false);
+        }
+        if past {
+            break;
+        }
+    }
+    Ok(true)
 }
 
 /// The continuous bounds of a list of choices ([`relaxed_values`]), solved lazily: each
@@ -359,6 +560,7 @@ impl Piece for &Choice {
         Part {
             choice: self,
             sector: None,
+            aim: None,
         }
     }
 }
@@ -469,11 +671,23 @@ pub fn pivot_bound(inst: &Instance, choice: &Choice) -> f64 {
     (inst.pivot_cost() * least[0].hypot(least[1]) * (1.0 - 1e-6) - 1e-6).max(0.0)
 }
 
-/// One convex piece of a choice's allowed set: the choice, and its rotation sector if any.
+/// One convex piece of a choice's allowed set: the choice, and its rotation sector if any;
+/// with an [`Aim`], only what a schedule without turns can make there.
 #[derive(Clone, Copy)]
 pub(crate) struct Part<'a> {
     choice: &'a Choice,
     sector: Option<Sector>,
+    aim: Option<Aim>,
+}
+
+/// What a schedule without turns implies for (A, B) ([`needs_a_turn`]): A's direction within
+/// `a_deg` (a sector narrower than 180 degrees; `None`: any), and `|B . u(across_deg)| <=
+/// b_across`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Aim {
+    a_deg: Option<(f64, f64)>,
+    across_deg: f64,
+    b_across: f64,
 }
 
 /// The integer search over tumble counts for one choice, from the continuous optimum's |B*|;
@@ -485,37 +699,8 @@ fn refine(
     b_star: f64,
     cutoff: usize,
 ) -> Result<usize, BoundFailure> {
-    let w = inst.pivot_cost();
     let floor = pivot_floor(inst, part, error_sq)?;
-    // (primitives, h(K)) for K tumbles, the primitives kept apart where they would be below
-    // `best`; `None` when K tumbles cannot reach the allowed set.
-    let steps = |k: usize, best: usize| -> Result<Option<(usize, f64)>, BoundFailure> {
-        let root = match solve(inst, part, error_sq, Goal::Tumbles(k)) {
-            Ok(root) => root,
-            Err(BoundFailure::Infeasible) => return Ok(None),
-            Err(e) => return Err(e),
-        };
-        let total = |g: f64| k + ((w * g).max(floor) - ROUNDING_SLACK).ceil().max(0.0) as usize;
-        // h of the convex relaxation, convex in K, prunes the K not tried.
-        let h = k as f64 + (w * root.value).max(floor);
-        if total(root.value) >= best {
-            return Ok(Some((total(root.value), h)));
-        }
-        let enough = (best - k) as f64 / w;
-        match kept_apart(
-            inst,
-            part,
-            error_sq,
-            Goal::Tumbles(k),
-            root,
-            enough,
-            APART_SOLVES,
-        ) {
-            Ok((g, _)) => Ok(Some((total(g), h))),
-            Err(BoundFailure::Infeasible) => Ok(None),
-            Err(e) => Err(e),
-        }
-    };
+    let steps = |k: usize, best: usize| tumble_total(inst, part, error_sq, floor, k, best);
     let mut best = cutoff;
     let below = (b_star - ROUNDING_SLACK).floor().max(0.0) as usize;
     // Downward from |B*|: h grows as K falls; an infeasible K makes every smaller one so.
@@ -544,6 +729,45 @@ fn refine(
         return Err(BoundFailure::Solver("no tumble count was feasible".into()));
     }
     Ok(best)
+}
+
+/// For `k` tumbles: (primitives, h(K)), the primitives kept apart where they would be below
+/// `best` (at or above it they may be reported as they are); `None` when `k` tumbles cannot
+/// reach the allowed set. `floor`: [`pivot_floor`].
+fn tumble_total(
+    inst: &Instance,
+    part: Part,
+    error_sq: f64,
+    floor: f64,
+    k: usize,
+    best: usize,
+) -> Result<Option<(usize, f64)>, BoundFailure> {
+    let w = inst.pivot_cost();
+    let root = match solve(inst, part, error_sq, Goal::Tumbles(k)) {
+        Ok(root) => root,
+        Err(BoundFailure::Infeasible) => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    let total = |g: f64| k + ((w * g).max(floor) - ROUNDING_SLACK).ceil().max(0.0) as usize;
+    // h of the convex relaxation, convex in K, prunes the K not tried.
+    let h = k as f64 + (w * root.value).max(floor);
+    if total(root.value) >= best {
+        return Ok(Some((total(root.value), h)));
+    }
+    let enough = best.saturating_sub(k) as f64 / w;
+    match kept_apart(
+        inst,
+        part,
+        error_sq,
+        Goal::Tumbles(k),
+        root,
+        enough,
+        APART_SOLVES,
+    ) {
+        Ok((g, _)) => Ok(Some((total(g), h))),
+        Err(BoundFailure::Infeasible) => Ok(None),
+        Err(e) => Err(e),
+    }
 }
 
 /// Least pivot steps of any plan of `part` that keeps every pair of robots apart: with given
@@ -857,6 +1081,16 @@ fn solve_region(
             min_radius(inst),
         );
     }
+    if let Some(aim) = part.aim {
+        if let Some((from_deg, to_deg)) = aim.a_deg {
+            let dir = |x: f64, y: f64| -> Linear { vec![(a, x), (a + 1, y)] };
+            in_sector(&mut prog, dir, from_deg, to_deg, 0.0);
+        }
+        if aim.b_across.is_finite() {
+            let n = heading_vector(aim.across_deg);
+            prog.bound_expr(vec![(b, n.x), (b + 1, n.y)], -aim.b_across, aim.b_across);
+        }
+    }
     let d = kept_distance(inst);
     for sector in apart {
         let (pi, pj) = (p + 2 * sector.i, p + 2 * sector.j);
@@ -988,6 +1222,7 @@ min_distance_mm = 11
         let part = Part {
             choice: &choices[0],
             sector: None,
+            aim: None,
         };
         let root = solve(&inst, part, 0.0, Goal::Tumbles(10)).unwrap();
         // Without the distance the starts coincide: |A| = 2.
@@ -1031,5 +1266,114 @@ min_distance_mm = 11
         let lazily = least_step_bound(&inst, &choices, 0.0, Some(lazy)).unwrap();
         assert!(eager.is_some());
         assert_eq!(eager, lazily);
+    }
+    /// A problem of robots `(s, start)` (secondary design) with explicit targets.
+    fn given(robots: &[(f64, Point)], targets: &[Point]) -> Instance {
+        let mut text = String::from("format = 1\n[swarm]\ndesign = \"secondary\"\n");
+        for (i, (s, p)) in robots.iter().enumerate() {
+            text += &format!(
+                "[[swarm.robot]]\nname = \"r{i}\"\npivot_separation_mm = {s}\nstart_mm = [{:?}, {:?}]\n",
+                p.x, p.y
+            );
+        }
+        let points: Vec<String> = targets
+            .iter()
+            .map(|q| format!("[{:?}, {:?}]", q.x, q.y))
+            .collect();
+        text += &format!(
+            "[targets]\npoints_mm = [{}]\n[limits]\nsweep_min_deg = 10\nsweep_max_deg = 40\nmin_distance_mm = 1\n",
+            points.join(", ")
+        );
+        Instance::new(
+            &crate::input::parse_problem(std::path::Path::new("given.toml"), &text).unwrap(),
+        )
+    }
+
+    fn least_over_choices(inst: &Instance) -> usize {
+        let (choices, whole) = crate::plan::exact::all_choices(inst, 100);
+        assert!(whole);
+        let choices: Vec<&Choice> = choices.iter().collect();
+        least_step_bound(inst, &choices, 0.0, None)
+            .unwrap()
+            .unwrap()
+    }
+
+    #[test]
+    fn tumbling_across_the_initial_heading_after_a_straight_walk_needs_a_turn() {
+        // A along y at 98 % of six full steps: every heading stays near the x axis, so
+        // three tumbles cannot carry B = (0, 3) without a turn; nine primitives become ten.
+        let reach = 20f64.to_radians().sin();
+        let (a, b) = (Point::new(0.0, 5.9 * reach), Point::new(0.0, 3.0));
+        let robots = [
+            (3.0, Point::new(-20.0, -40.0)),
+            (9.0, Point::new(20.0, -40.0)),
+        ];
+        let targets: Vec<Point> = robots.iter().map(|&(s, p)| p + s * a + 10.0 * b).collect();
+        assert_eq!(least_over_choices(&given(&robots, &targets)), 10);
+        // Tumbles along the initial heading's line need no turn: nine stay nine.
+        let b = Point::new(3.0, 0.0);
+        let targets: Vec<Point> = robots.iter().map(|&(s, p)| p + s * a + 10.0 * b).collect();
+        assert_eq!(least_over_choices(&given(&robots, &targets)), 9);
+    }
+
+    #[test]
+    fn no_schedule_without_turns_is_shorter_than_the_bound() {
+        use crate::motion::{PivotEnd, Primitive, TumbleSense};
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        let (mut done, mut tight) = (0, 0);
+        while done < 40 {
+            // Near-full sweeps, mostly alternating (some steps bend the heading), and tumble
+            // runs between walks: schedules about as short as their (A, B) allow.
+            let mut prims = Vec::new();
+            let (mut end, mut sign) = (PivotEnd::S, 1.0);
+            while prims.len() < 14 {
+                if rng.gen_bool(0.5) {
+                    for _ in 0..rng.gen_range(1..=6) {
+                        let sweep = sign * rng.gen_range(34.0..40.0);
+                        prims.push(Primitive::pivot(end, sweep));
+                        end = end.other();
+                        if rng.gen_bool(0.8) {
+                            sign = -sign;
+                        }
+                    }
+                } else {
+                    let mut sense = if rng.gen_bool(0.5) {
+                        TumbleSense::Forward
+                    } else {
+                        TumbleSense::Backward
+                    };
+                    for _ in 0..rng.gen_range(1..=4) {
+                        prims.push(Primitive::Tumble { sense });
+                        sense = match sense {
+                            TumbleSense::Forward => TumbleSense::Backward,
+                            TumbleSense::Backward => TumbleSense::Forward,
+                        };
+                    }
+                }
+                if rng.gen_bool(0.3) {
+                    break;
+                }
+            }
+            let (mut a, mut b, mut heading) = (Point::zeros(), Point::zeros(), 0.0);
+            for p in &prims {
+                let (da, db, next) = crate::sim::unit_motion(p, heading, 1.0);
+                (a, b, heading) = (a + da, b + db, next);
+            }
+            let robots = [(3.0, Point::new(-20.0, -5.0)), (9.0, Point::new(20.0, 5.0))];
+            let targets: Vec<Point> = robots.iter().map(|&(s, p)| p + s * a + 10.0 * b).collect();
+            if targets.iter().any(|q| q.x.abs() > 50.0 || q.y.abs() > 50.0) {
+                continue;
+            }
+            done += 1;
+            let bound = least_over_choices(&given(&robots, &targets));
+            assert!(bound <= prims.len(), "bound {bound} above {prims:?}");
+            tight +=
+                usize::from(super::super::compact::least_primitives(a, b, 40.0) == prims.len());
+        }
+        assert!(
+            tight >= 5,
+            "only {tight} schedules as short as their (A, B) allow"
+        );
     }
 }
