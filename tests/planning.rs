@@ -648,3 +648,49 @@ fn relaxed_makes_its_close_choices_in_whole_steps_as_exact_does() {
         assert!(alone.steps() > exact.steps(), "{n} {seed}");
     }
 }
+
+#[test]
+fn on_obstacles_without_a_discrete_choice_relaxed_and_exact_plan_as_maneuver() {
+    // A batch running them all plans such a problem once (`Planner::same_plan_as`): the
+    // claim is by construction, and the plans agree.
+    let load = |file: &str| {
+        magswarm::load_problem(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("problems")
+                .join(file),
+        )
+        .unwrap()
+    };
+    let file = "maneuvers/reverse_w12.toml";
+    let problem = load(file);
+    let maneuver = solve(file, "maneuver");
+    check_solved(&maneuver, file);
+    for name in ["relaxed", "exact"] {
+        let planner = plan::planner(name).unwrap();
+        assert_eq!(planner.same_plan_as(&problem), Some("maneuver"), "{name}");
+        let r = solve(file, name);
+        assert_eq!(r.status, maneuver.status, "{name}");
+        let schedule = |r: &Report| r.plan.as_ref().unwrap().schedule.clone();
+        assert_eq!(schedule(&r), schedule(&maneuver), "{name}");
+    }
+    // Without obstacles, or with the assignment left to the planner, each plans on its own.
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("problems")
+            .join(file),
+    )
+    .unwrap()
+    .replace("[targets]\n", "[targets]\nassignment = \"free\"\n");
+    let free = magswarm::input::parse_problem(Path::new("free.toml"), &text).unwrap();
+    for problem in [load("two_robots.toml"), load("square.toml"), free] {
+        for name in ["relaxed", "exact"] {
+            let planner = plan::planner(name).unwrap();
+            assert_eq!(
+                planner.same_plan_as(&problem),
+                None,
+                "{} {name}",
+                problem.name
+            );
+        }
+    }
+}

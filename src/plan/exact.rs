@@ -412,6 +412,13 @@ impl Planner for Exact {
         Some(usize::MAX)
     }
 
+    /// With obstacles and no discrete choice (and within its size), the default maneuver
+    /// planner's plan.
+    fn same_plan_as(&self, problem: &crate::problem::Problem) -> Option<&'static str> {
+        let fits = || Instance::new(problem).n() <= self.max_robots;
+        (super::maneuver::plans_as_maneuver(self, problem) && fits()).then_some("maneuver")
+    }
+
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
         if inst.n() > self.max_robots {
             return Err(PlanError::TooLarge(format!(

@@ -42,6 +42,24 @@ impl Maneuver {
     }
 }
 
+/// Whether `planner`, which plans obstacle problems with a maneuver planner around itself
+/// (relaxed, exact), returns the default maneuver planner's plan on `problem` by
+/// construction: with obstacles and no discrete choice left (given separations, fixed
+/// assignment) a maneuver planner never consults its inner planner, and the pipeline's
+/// settings of the two (shortened plans, whole-step variants) agree for this swarm.
+pub(crate) fn plans_as_maneuver(planner: &dyn Planner, problem: &crate::problem::Problem) -> bool {
+    if problem.obstacles.is_empty() {
+        return false;
+    }
+    let inst = Instance::new(problem);
+    if !open_slots(&inst).is_empty() || assignment_is_free(&inst) {
+        return false;
+    }
+    let (maneuver, n) = (Maneuver::default(), inst.n());
+    let small = |p: &dyn Planner| p.whole_step_variants().map(|k| n <= k);
+    planner.shortened(n) == maneuver.shortened(n) && small(planner) == small(&maneuver)
+}
+
 /// Every simple chain of overlapping boxes from `from`, at most `len` long.
 fn chains(adj: &[Vec<usize>], from: usize, len: usize, out: &mut Vec<Vec<usize>>) {
     fn go(adj: &[Vec<usize>], path: &mut Vec<usize>, len: usize, out: &mut Vec<Vec<usize>>) {

@@ -236,6 +236,11 @@ impl Planner for Relaxed {
         }
     }
 
+    /// With obstacles and no discrete choice, the default maneuver planner's plan.
+    fn same_plan_as(&self, problem: &crate::problem::Problem) -> Option<&'static str> {
+        super::maneuver::plans_as_maneuver(self, problem).then_some("maneuver")
+    }
+
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
         if !inst.obstacles.is_empty() {
             return super::maneuver::Maneuver::around(self.clone()).plan(inst);
