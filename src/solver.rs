@@ -110,6 +110,10 @@ impl Memo {
     }
 }
 
+/// Relative tolerance (`tol (1 + |value|)`) within which two equalities fixing a variable
+/// agree, and within which a row left without variables holds.
+const FIXED_TOLERANCE: f64 = 1e-9;
+
 /// A conic program under construction.
 #[derive(Debug, Clone, Default)]
 pub struct Program {
@@ -238,6 +242,153 @@ impl Program {
 
     /// Solve with Clarabel (quiet) and `settings`.
     pub fn solve_with(&self, settings: &SolverSettings) -> Solution {
+        self.solve_as_is(settings)
+    }
+
+    /// [`Program::solve_memo`] of the program with the variables that an equality fixes on
+    /// its own (`a x_j = b`, no other row saying otherwise, no quadratic term) substituted
+    /// ([`Program::fixed`]): the program Clarabel sees is smaller, and the solution has them
+    /// at their values. The same optimum; the floating-point path differs, so the callers
+    /// are those whose answers are rounded (bounds), not the planners' own solves.
+    pub fn solve_substituted(&self, settings: &SolverSettings, memo: &Memo) -> Solution {
+        let fixed = self.fixed();
+        if fixed.iter().all(Option::is_none) {
+            return self.solve_memo(settings, memo);
+        }
+        let Some((reduced, free)) = self.substituted(&fixed) else {
+            return Solution {
+                status: SolveStatus::Infeasible,
+                x: vec![0.0; self.vars],
+                objective: f64::NAN,
+                detail: "fixed variables violate a constraint".into(),
+            };
+        };
+        let sol = if reduced.vars == 0 {
+            Solution {
+                status: SolveStatus::Solved,
+                x: Vec::new(),
+                objective: 0.0,
+                detail: "every variable fixed".into(),
+            }
+        } else {
+            reduced.solve_memo(settings, memo)
+        };
+        let mut x: Vec<f64> = fixed.iter().map(|v| v.unwrap_or(0.0)).collect();
+        for (k, &j) in free.iter().enumerate() {
+            x[j] = sol.x.get(k).copied().unwrap_or(0.0);
+        }
+        let constant: f64 = (fixed.iter().zip(&self.q))
+            .filter_map(|(v, q)| v.map(|v| v * q))
+            .sum();
+        Solution {
+            objective: sol.objective + constant,
+            x,
+            ..sol
+        }
+    }
+
+    /// Each variable's value where an equality on it alone fixes it: `None` where none does,
+    /// where two disagree, or where it has a quadratic term.
+    fn fixed(&self) -> Vec<Option<f64>> {
+        let mut value: Vec<Option<f64>> = vec![None; self.vars];
+        let mut clash = vec![false; self.vars];
+        for (expr, rhs) in &self.zero {
+            if let [(j, a)] = expr[..] {
+                if a != 0.0 && (rhs / a).is_finite() {
+                    let v = rhs / a;
+                    match value[j] {
+                        Some(w) if (w - v).abs() > FIXED_TOLERANCE * (1.0 + v.abs()) => {
+                            clash[j] = true
+                        }
+                        _ => value[j] = Some(v),
+                    }
+                }
+            }
+        }
+        for &(i, j, _) in &self.p {
+            clash[i] = true;
+            clash[j] = true;
+        }
+        (value.into_iter().zip(clash))
+            .map(|(v, c)| v.filter(|_| !c))
+            .collect()
+    }
+
+    /// The program over the variables `fixed` leaves free (and their old indices), the fixed
+    /// ones moved into the constants; rows left without variables are dropped once they hold
+    /// (within [`FIXED_TOLERANCE`]), and `None` when one does not.
+    fn substituted(&self, fixed: &[Option<f64>]) -> Option<(Program, Vec<usize>)> {
+        let free: Vec<usize> = (0..self.vars).filter(|&j| fixed[j].is_none()).collect();
+        let mut index = vec![usize::MAX; self.vars];
+        for (k, &j) in free.iter().enumerate() {
+            index[j] = k;
+        }
+        // An expression over the free variables and the constant the fixed ones add.
+        let split = |expr: &Linear| -> (Linear, f64) {
+            let mut constant = 0.0;
+            let mut rest = Vec::with_capacity(expr.len());
+            for &(j, c) in expr {
+                match fixed[j] {
+                    Some(v) => constant += c * v,
+                    None => rest.push((index[j], c)),
+                }
+            }
+            (rest, constant)
+        };
+        let tol = |x: f64| FIXED_TOLERANCE * (1.0 + x.abs());
+        let mut out = Program {
+            vars: free.len(),
+            q: free.iter().map(|&j| self.q[j]).collect(),
+            p: (self.p.iter())
+                .map(|&(i, j, v)| (index[i], index[j], v))
+                .collect(),
+            ..Program::default()
+        };
+        for (expr, rhs) in &self.zero {
+            let (rest, constant) = split(expr);
+            let rhs = rhs - constant;
+            if rest.is_empty() {
+                if rhs.abs() > tol(constant) {
+                    return None;
+                }
+            } else {
+                out.zero.push((rest, rhs));
+            }
+        }
+        for (expr, rhs) in &self.nonneg {
+            let (rest, constant) = split(expr);
+            let rhs = rhs - constant;
+            if rest.is_empty() {
+                if rhs < -tol(constant) {
+                    return None;
+                }
+            } else {
+                out.nonneg.push((rest, rhs));
+            }
+        }
+        for block in &self.soc {
+            let rows: Vec<(Linear, f64)> = block
+                .iter()
+                .map(|(expr, c)| {
+                    let (rest, constant) = split(expr);
+                    (rest, c + constant)
+                })
+                .collect();
+            if rows.iter().all(|(rest, _)| rest.is_empty()) {
+                let t = rows.first().map_or(0.0, |r| r.1);
+                let norm = rows[1..].iter().map(|r| r.1 * r.1).sum::<f64>().sqrt();
+                if t < norm - tol(norm) {
+                    return None;
+                }
+            } else {
+                out.soc.push(rows);
+            }
+        }
+        Some((out, free))
+    }
+
+    /// Solve with Clarabel (quiet) and `settings`, the program as it is.
+    fn solve_as_is(&self, settings: &SolverSettings) -> Solution {
         let n = self.vars;
         let (mut rows, mut cols, mut vals, mut b) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -347,6 +498,59 @@ mod tests {
         assert_eq!(sol.status, SolveStatus::Solved);
         // Distance from (3, 4) to the line x + y = 1 is 6 / sqrt(2).
         assert!((sol.objective - 6.0 / 2f64.sqrt()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn substituting_fixed_variables_keeps_the_optimum_and_its_infeasibility() {
+        // minimise t + 2 y + w^2 subject to ||(x - 3, y - 4)|| <= t, x + y = 1, 2 y = 1,
+        // x <= 5, w + y >= 1: y = 0.5 fixed (twice), x = 0.5, t = |(2.5, 3.5)|, w = 0.5.
+        let build = || {
+            let mut prog = Program::new();
+            let v = prog.add_vars(4);
+            let (x, y, t, w) = (v, v + 1, v + 2, v + 3);
+            prog.cost(t, 1.0);
+            prog.cost(y, 2.0);
+            prog.square_cost(w, 1.0);
+            prog.eq(vec![(x, 1.0), (y, 1.0)], 1.0);
+            prog.eq(vec![(y, 2.0)], 1.0);
+            prog.eq(vec![(y, 1.0)], 0.5);
+            prog.le(vec![(x, 1.0)], 5.0);
+            prog.ge(vec![(w, 1.0), (y, 1.0)], 1.0);
+            prog.norm_le(
+                (vec![(t, 1.0)], 0.0),
+                vec![(vec![(x, 1.0)], -3.0), (vec![(y, 1.0)], -4.0)],
+            );
+            prog
+        };
+        let prog = build();
+        assert_eq!(prog.fixed(), vec![None, Some(0.5), None, None]);
+        let (full, reduced) = (
+            prog.solve(),
+            prog.solve_substituted(&SolverSettings::default(), &Memo::default()),
+        );
+        assert_eq!(reduced.status, SolveStatus::Solved);
+        assert_eq!(reduced.x.len(), 4);
+        for (a, b) in full.x.iter().zip(&reduced.x) {
+            assert!((a - b).abs() < 1e-6, "{:?} vs {:?}", full.x, reduced.x);
+        }
+        let best = 18.5f64.sqrt() + 1.0 + 0.25;
+        assert!(
+            (reduced.objective - best).abs() < 1e-6,
+            "{}",
+            reduced.objective
+        );
+        assert!((full.objective - reduced.objective).abs() < 1e-6);
+        // A row the fixed value breaks alone: y = 0.5 > 0.4.
+        let mut prog = build();
+        prog.le(vec![(1, 1.0)], 0.4);
+        let sol = prog.solve_substituted(&SolverSettings::default(), &Memo::default());
+        assert_eq!(sol.status, SolveStatus::Infeasible);
+        // Disagreeing equalities fix nothing, and Clarabel decides.
+        let mut prog = build();
+        prog.eq(vec![(1, 1.0)], 0.7);
+        assert_eq!(prog.fixed()[1], None);
+        let sol = prog.solve_substituted(&SolverSettings::default(), &Memo::default());
+        assert_eq!(sol.status, SolveStatus::Infeasible);
     }
 
     #[test]

@@ -1097,7 +1097,7 @@ fn solve_region(
         let v = |x: f64, y: f64| -> Linear { vec![(pi, x), (pi + 1, y), (pj, -x), (pj + 1, -y)] };
         in_sector(&mut prog, v, sector.from_deg, sector.to_deg, d);
     }
-    let sol = inst.solve(&prog);
+    let sol = inst.solve_substituted(&prog);
     match sol.status {
         SolveStatus::Solved => {
             let norm = |i: usize| sol.x[i].hypot(sol.x[i + 1]);

@@ -88,6 +88,12 @@ impl Instance {
         prog.solve_memo(&self.solver_settings(), &self.memo)
     }
 
+    /// [`Instance::solve`] with the variables an equality fixes substituted first
+    /// ([`crate::solver::Program::solve_substituted`]).
+    pub fn solve_substituted(&self, prog: &crate::solver::Program) -> crate::solver::Solution {
+        prog.solve_substituted(&self.solver_settings(), &self.memo)
+    }
+
     pub fn new(problem: &Problem) -> Self {
         let ws = problem.workspace;
         let within = |r: Region2| Region2 {
