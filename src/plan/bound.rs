@@ -295,11 +295,11 @@ const AIM_PIECES: usize = 64;
 /// by the pivot steps' sweeps and the tumbles' half turns:
 /// - Pivot step j moves the unit robot by `d_j`, `|d_j| <= sin(theta_max / 2)`, at right
 ///   angles to its mean heading. With A in a sector of width `w` about `alpha` and `|A| >=
-///   g` there, `sum_j |d_j| cos(beta_j) = |A|` (beta_j: d_j's angle from A) gives
-///   `sum_j (1 - cos beta_j) <= m - g / sin(theta_max / 2) = E`, so every mean heading lies
-///   within `acos(1 - E) + w / 2` of the line `alpha + 90`, and every heading between
-///   primitives (the first step's start is the initial heading) within `gamma = acos(1 - E) +
-///   w / 2 + theta_max / 2` of it.
+///   g` there, `|A| = sum_i |d_i| cos(beta_i)` (beta_i: d_i's angle from A), and the other
+///   m - 1 steps give at most m - 1 reaches, so each step has `1 - cos beta_j <= E = m - g /
+///   sin(theta_max / 2)` (when E < 1). Every mean heading then lies within `acos(1 - E) + w /
+///   2` of the line `alpha + 90`, and every heading between primitives (the first step's
+///   start is the initial heading) within `gamma = acos(1 - E) + w / 2 + theta_max / 2` of it.
 /// - Each tumble moves B by a unit vector along the heading then, so `|B . u(alpha)| <= k
 ///   sin(gamma)`; that raises g, and so on.
 /// - Without pivot steps, A = 0 and every tumble runs along the initial heading's line.
