@@ -376,7 +376,7 @@ impl Program {
                 .collect();
             if rows.iter().all(|(rest, _)| rest.is_empty()) {
                 let t = rows.first().map_or(0.0, |r| r.1);
-                let norm = rows[1..].iter().map(|r| r.1 * r.1).sum::<f64>().sqrt();
+                let norm = rows.iter().skip(1).map(|r| r.1 * r.1).sum::<f64>().sqrt();
                 if t < norm - tol(norm) {
                     return None;
                 }
