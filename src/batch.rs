@@ -216,13 +216,20 @@ pub fn solve(
     let needed: Vec<bool> = (0..jobs.len())
         .map(|at| source.contains(&Some(at)))
         .collect();
+    // One problem's planners share their conic solutions and refits (answers as alone).
+    let shared: Vec<pipeline::Shared> = entries.iter().map(|_| pipeline::Shared::new()).collect();
     // Reports (trajectories included) are kept only where a later job takes them.
     let planned: Vec<Option<(Outcome, Option<pipeline::Report>)>> = pool.install(|| {
         (jobs.par_iter().zip(&source).zip(&needed))
             .map(|(((k, planner), from), &needed)| {
                 from.is_none().then(|| {
-                    let (outcome, report) =
-                        run_job(&entries[*k], planner.as_deref(), settings, None);
+                    let (outcome, report) = run_job(
+                        &entries[*k],
+                        planner.as_deref(),
+                        settings,
+                        None,
+                        &shared[*k],
+                    );
                     progress();
                     (outcome, report.filter(|_| needed))
                 })
@@ -235,7 +242,13 @@ pub fn solve(
                 None => planned[at].as_ref().map(|(o, _)| o.clone()),
                 Some(j) => {
                     let earlier = planned[*j].as_ref().and_then(|(_, r)| r.as_ref());
-                    let (outcome, _) = run_job(&entries[*k], planner.as_deref(), settings, earlier);
+                    let (outcome, _) = run_job(
+                        &entries[*k],
+                        planner.as_deref(),
+                        settings,
+                        earlier,
+                        &shared[*k],
+                    );
                     progress();
                     Some(outcome)
                 }
@@ -311,6 +324,7 @@ fn run_job(
     planner: Option<&str>,
     settings: &Settings,
     earlier: Option<&pipeline::Report>,
+    shared: &pipeline::Shared,
 ) -> (Outcome, Option<pipeline::Report>) {
     let problem = match entry {
         Entry::Ready(p) => p,
@@ -327,7 +341,7 @@ fn run_job(
         .or(problem.planner.as_deref())
         .unwrap_or(DEFAULT_PLANNER)
         .to_string();
-    let (mut outcome, report) = solve_one(problem, &name, settings, earlier);
+    let (mut outcome, report) = solve_one(problem, &name, settings, earlier, shared);
     let expected = problem.expect.of(&name);
     let row = &mut outcome.row;
     row.expected = Some(expected);
@@ -348,6 +362,7 @@ fn solve_one(
     name: &str,
     settings: &Settings,
     earlier: Option<&pipeline::Report>,
+    shared: &pipeline::Shared,
 ) -> (Outcome, Option<pipeline::Report>) {
     let Some(p) = (settings.lookup)(name) else {
         let why = format!("planner: unknown planner '{name}' (the file's `planner`)");
@@ -367,7 +382,7 @@ fn solve_one(
                     .collect(),
                 ..r.clone()
             },
-            None => pipeline::solve(problem, p.as_ref()),
+            None => pipeline::solve_shared(problem, p.as_ref(), None, shared),
         };
         let exported = match &settings.out {
             Some(dir) => {

@@ -124,11 +124,37 @@ pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
     solve_within(problem, planner, None)
 }
 
+/// What the planners of one problem may share: conic solutions and schedule refits, both
+/// keyed by everything they depend on, so a planner given them answers as it would alone
+/// (a batch hands one to every planner of a problem).
+#[derive(Debug, Default)]
+pub struct Shared {
+    memo: std::sync::Arc<crate::solver::Memo>,
+    fits: compact::FitCache,
+}
+
+impl Shared {
+    pub fn new() -> Self {
+        Shared::default()
+    }
+}
+
 /// [`solve`] with a budget: planning stops at `deadline` (every conic solve gets the time
 /// left as Clarabel's time limit, and the searches return their best so far), then the plan is
 /// made in whole steps and verified as always; past it, whole-step variants and the shortening
 /// of schedules stop too, and the first verified plan is the answer.
 pub fn solve_within(problem: &Problem, planner: &dyn Planner, deadline: Option<Instant>) -> Report {
+    solve_shared(problem, planner, deadline, &Shared::new())
+}
+
+/// [`solve_within`], with the solutions and refits of `shared` (those of the problem's other
+/// planners) at hand, and this planner's added to them.
+pub fn solve_shared(
+    problem: &Problem,
+    planner: &dyn Planner,
+    deadline: Option<Instant>,
+    shared: &Shared,
+) -> Report {
     if let Some(why) = planner.not_applicable(problem) {
         return Report::without_plan(
             &problem.name,
@@ -138,7 +164,7 @@ pub fn solve_within(problem: &Problem, planner: &dyn Planner, deadline: Option<I
             0.0,
         );
     }
-    let first = solve_with_room(problem, planner, (0.0, 0), deadline);
+    let first = solve_with_room(problem, planner, (0.0, 0), deadline, shared);
     // Repair: a plan whose split tumbles strayed out of the workspace (or would have) is
     // planned again with room for them at every tumble leg.
     if !first.strayed {
@@ -146,7 +172,7 @@ pub fn solve_within(problem: &Problem, planner: &dyn Planner, deadline: Option<I
     }
     let mut spent = first.solve_ms;
     for (room, extra) in REPAIRS {
-        let mut again = solve_with_room(problem, planner, (room, extra), deadline);
+        let mut again = solve_with_room(problem, planner, (room, extra), deadline, shared);
         spent += again.solve_ms;
         if matches!(again.status, Status::Solved | Status::Approximate) {
             again.solve_ms = spent;
@@ -167,9 +193,11 @@ fn solve_with_room(
     planner: &dyn Planner,
     (tumble_room, extra_split_tumbles): (f64, usize),
     deadline: Option<Instant>,
+    shared: &Shared,
 ) -> Report {
     let clock = Instant::now();
     let mut inst = Instance::new(problem);
+    inst.memo = shared.memo.clone();
     inst.tumble_room = tumble_room;
     inst.extra_split_tumbles = extra_split_tumbles;
     inst.deadline = deadline;
@@ -227,7 +255,7 @@ fn solve_with_room(
     let mut reports: Vec<(usize, Report)> = Vec::with_capacity(options.len() * splits.len());
     let mut tried: Vec<(crate::motion::Schedule, Vec<crate::geometry::Point>)> = Vec::new();
     // Refits shared by every shortening of this problem's plans.
-    let fits = compact::FitCache::new();
+    let fits = &shared.fits;
     for (second, &split) in [false, true]
         .into_iter()
         .flat_map(|g| splits.iter().map(move |s| (g, s)))
@@ -307,7 +335,7 @@ fn solve_with_room(
                     name,
                     &options[k],
                     split,
-                    Some(&fits),
+                    Some(fits),
                     ms(&clock),
                 );
                 (at, shorter)

@@ -694,3 +694,28 @@ fn on_obstacles_without_a_discrete_choice_relaxed_and_exact_plan_as_maneuver() {
         }
     }
 }
+
+#[test]
+fn planners_sharing_a_problems_solutions_answer_as_they_would_alone() {
+    // A batch hands one `Shared` to every planner of a problem: exact after relaxed finds
+    // their common conic solutions and refits remembered, and plans as it does alone.
+    let file = "triangle.toml";
+    let problem = magswarm::load_problem(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("problems")
+            .join(file),
+    )
+    .unwrap();
+    let shared = pipeline::Shared::new();
+    let planner = |name: &str| plan::planner(name).unwrap();
+    let first = pipeline::solve_shared(&problem, planner("relaxed").as_ref(), None, &shared);
+    check_solved(&first, file);
+    let after = pipeline::solve_shared(&problem, planner("exact").as_ref(), None, &shared);
+    let alone = solve(file, "exact");
+    check_solved(&after, file);
+    let schedule = |r: &Report| r.plan.as_ref().unwrap().schedule.clone();
+    assert_eq!(schedule(&after), schedule(&alone));
+    assert_eq!(after.lower_bound_s, alone.lower_bound_s);
+    assert_eq!(after.optimal, alone.optimal);
+    assert_eq!(after.notes, alone.notes);
+}
