@@ -12,6 +12,7 @@ use crate::status::Status;
 use crate::{input, pipeline, plan, report};
 use std::collections::HashMap;
 use std::path::{Component, Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use thiserror::Error;
 
 /// Why a batch could not run at all.
@@ -216,8 +217,19 @@ pub fn solve(
     let needed: Vec<bool> = (0..jobs.len())
         .map(|at| source.contains(&Some(at)))
         .collect();
-    // One problem's planners share their conic solutions and refits (answers as alone).
+    // One problem's planners share their conic solutions and refits (answers as alone),
+    // released once the last of its planning jobs is done, so a long batch holds those of
+    // about one problem per thread.
     let shared: Vec<pipeline::Shared> = entries.iter().map(|_| pipeline::Shared::new()).collect();
+    let planning: Vec<AtomicUsize> = (0..entries.len())
+        .map(|k| {
+            let jobs = jobs.iter().zip(&source);
+            AtomicUsize::new(
+                jobs.filter(|((j, _), from)| *j == k && from.is_none())
+                    .count(),
+            )
+        })
+        .collect();
     // Reports (trajectories included) are kept only where a later job takes them.
     let planned: Vec<Option<(Outcome, Option<pipeline::Report>)>> = pool.install(|| {
         (jobs.par_iter().zip(&source).zip(&needed))
@@ -230,6 +242,9 @@ pub fn solve(
                         None,
                         &shared[*k],
                     );
+                    if planning[*k].fetch_sub(1, Ordering::SeqCst) == 1 {
+                        shared[*k].release();
+                    }
                     progress();
                     (outcome, report.filter(|_| needed))
                 })

@@ -137,6 +137,12 @@ impl Shared {
     pub fn new() -> Self {
         Shared::default()
     }
+
+    /// Forget what it holds (the memory goes back once the problem's planners are done).
+    pub fn release(&self) {
+        self.memo.clear();
+        self.fits.clear();
+    }
 }
 
 /// [`solve`] with a budget: planning stops at `deadline` (every conic solve gets the time

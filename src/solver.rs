@@ -99,6 +99,12 @@ impl Memo {
         }
     }
 
+    /// Forget every solution (and the bytes they took).
+    pub fn clear(&self) {
+        let mut inner = self.inner.lock().unwrap_or_else(|e| e.into_inner());
+        *inner = MemoInner::default();
+    }
+
     /// How many solutions it holds.
     pub fn len(&self) -> usize {
         let inner = self.inner.lock().unwrap_or_else(|e| e.into_inner());
@@ -589,6 +595,11 @@ mod tests {
         };
         program(1.0).solve_memo(&fewer, &memo);
         assert_eq!(memo.len(), 3);
+        // Cleared, it holds nothing, and remembers again.
+        memo.clear();
+        assert!(memo.is_empty());
+        program(1.0).solve_memo(&settings, &memo);
+        assert_eq!(memo.len(), 1);
     }
 
     #[test]

@@ -648,6 +648,13 @@ impl FitCache {
         FitCache::default()
     }
 
+    /// Forget every refit.
+    pub fn clear(&self) {
+        if let Ok(mut m) = self.fits.lock() {
+            *m = HashMap::new();
+        }
+    }
+
     /// [`refit`], remembered.
     fn refit(&self, prims: &[Prim], z0: Vec<f64>, goal: &Goal) -> Option<Vec<f64>> {
         let key = fit_key(prims, &z0, goal);
