@@ -221,15 +221,10 @@ pub fn solve(
     // released once the last of its planning jobs is done, so a long batch holds those of
     // about one problem per thread.
     let shared: Vec<pipeline::Shared> = entries.iter().map(|_| pipeline::Shared::new()).collect();
-    let planning: Vec<AtomicUsize> = (0..entries.len())
-        .map(|k| {
-            let jobs = jobs.iter().zip(&source);
-            AtomicUsize::new(
-                jobs.filter(|((j, _), from)| *j == k && from.is_none())
-                    .count(),
-            )
-        })
-        .collect();
+    let planning: Vec<AtomicUsize> = (0..entries.len()).map(|_| AtomicUsize::new(0)).collect();
+    for ((k, _), _) in jobs.iter().zip(&source).filter(|(_, from)| from.is_none()) {
+        planning[*k].fetch_add(1, Ordering::SeqCst);
+    }
     // Reports (trajectories included) are kept only where a later job takes them.
     let planned: Vec<Option<(Outcome, Option<pipeline::Report>)>> = pool.install(|| {
         (jobs.par_iter().zip(&source).zip(&needed))

@@ -246,11 +246,6 @@ impl Program {
         self.solve_with(&SolverSettings::default())
     }
 
-    /// Solve with Clarabel (quiet) and `settings`.
-    pub fn solve_with(&self, settings: &SolverSettings) -> Solution {
-        self.solve_as_is(settings)
-    }
-
     /// [`Program::solve_memo`] of the program with the variables that an equality fixes on
     /// its own (`a x_j = b`, no other row saying otherwise, no quadratic term) substituted
     /// ([`Program::fixed`]): the program Clarabel sees is smaller, and the solution has them
@@ -393,8 +388,8 @@ impl Program {
         Some((out, free))
     }
 
-    /// Solve with Clarabel (quiet) and `settings`, the program as it is.
-    fn solve_as_is(&self, settings: &SolverSettings) -> Solution {
+    /// Solve with Clarabel (quiet) and `settings`.
+    pub fn solve_with(&self, settings: &SolverSettings) -> Solution {
         let n = self.vars;
         let (mut rows, mut cols, mut vals, mut b) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());

@@ -415,8 +415,9 @@ impl Planner for Exact {
     /// With obstacles and no discrete choice (and within its size), the default maneuver
     /// planner's plan.
     fn same_plan_as(&self, problem: &crate::problem::Problem) -> Option<&'static str> {
-        let fits = || Instance::new(problem).n() <= self.max_robots;
-        (super::maneuver::plans_as_maneuver(self, problem) && fits()).then_some("maneuver")
+        super::maneuver::plans_as_maneuver(self, problem)
+            .filter(|&n| n <= self.max_robots)
+            .map(|_| "maneuver")
     }
 
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {

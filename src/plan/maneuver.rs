@@ -46,18 +46,23 @@ impl Maneuver {
 /// (relaxed, exact), returns the default maneuver planner's plan on `problem` by
 /// construction: with obstacles and no discrete choice left (given separations, fixed
 /// assignment) a maneuver planner never consults its inner planner, and the pipeline's
-/// settings of the two (shortened plans, whole-step variants) agree for this swarm.
-pub(crate) fn plans_as_maneuver(planner: &dyn Planner, problem: &crate::problem::Problem) -> bool {
+/// settings of the two (shortened plans, whole-step variants) agree for this swarm. The
+/// swarm's size when it does.
+pub(crate) fn plans_as_maneuver(
+    planner: &dyn Planner,
+    problem: &crate::problem::Problem,
+) -> Option<usize> {
     if problem.obstacles.is_empty() {
-        return false;
+        return None;
     }
     let inst = Instance::new(problem);
     if !open_slots(&inst).is_empty() || assignment_is_free(&inst) {
-        return false;
+        return None;
     }
     let (maneuver, n) = (Maneuver::default(), inst.n());
     let small = |p: &dyn Planner| p.whole_step_variants().map(|k| n <= k);
-    planner.shortened(n) == maneuver.shortened(n) && small(planner) == small(&maneuver)
+    (planner.shortened(n) == maneuver.shortened(n) && small(planner) == small(&maneuver))
+        .then_some(n)
 }
 
 /// Every simple chain of overlapping boxes from `from`, at most `len` long.

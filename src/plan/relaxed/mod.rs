@@ -238,7 +238,7 @@ impl Planner for Relaxed {
 
     /// With obstacles and no discrete choice, the default maneuver planner's plan.
     fn same_plan_as(&self, problem: &crate::problem::Problem) -> Option<&'static str> {
-        super::maneuver::plans_as_maneuver(self, problem).then_some("maneuver")
+        super::maneuver::plans_as_maneuver(self, problem).map(|_| "maneuver")
     }
 
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
