@@ -34,6 +34,7 @@ use super::choices;
 use super::continuous::{min_radius, pose_bounds, start_in_region, Choice, EXACT_ERROR_SQ};
 use super::detour;
 use super::instance::Instance;
+use super::turn_free::{Support, TurnFree};
 use crate::geometry::Point;
 use crate::problem::StartRegion;
 use crate::sim::heading_vector;
@@ -167,6 +168,8 @@ enum Goal {
     Tumbles(usize),
     /// Minimise `sign * A[axis]`: one side of the allowed A's bounding box.
     Extent { axis: usize, sign: f64 },
+    /// No objective; `|B| <= k` and `|A| <= m sin(theta_max / 2)`.
+    Within { k: usize, m: usize },
 }
 
 /// The least number of primitives (pivot steps plus tumbles) of any schedule that takes the
@@ -195,13 +198,7 @@ pub fn least_step_bound(
     };
     let pieces: Vec<Part> = choices
         .iter()
-        .flat_map(|&choice| {
-            sectors.iter().map(move |&sector| Part {
-                choice,
-                sector,
-                aim: None,
-            })
-        })
+        .flat_map(|&choice| sectors.iter().map(move |&sector| Part { choice, sector }))
         .collect();
     let mut values = match known {
         Some(values) => values,
@@ -278,35 +275,14 @@ pub fn least_step_bound(
     Ok(Some(n + usize::from(turns)))
 }
 
-/// Widest sector of A's directions a turn-free schedule is first examined over (deg).
-const AIM_SECTOR_DEG: f64 = 30.0;
-
-/// Narrowest sector of A's directions [`needs_a_turn`] splits down to (deg).
-const AIM_MIN_DEG: f64 = 1.0;
-
-/// Most sectors [`needs_a_turn`] examines for one tumble count before it gives up.
-const AIM_SECTORS: usize = 160;
-
 /// Most pieces whose tight tumble counts are examined for a turn ([`least_step_bound`]).
 const AIM_PIECES: usize = 64;
 
 /// Whether no schedule of `part` with exactly `k` tumbles, `m` pivot steps and no turn
-/// reaches the allowed set (`Ok(false)`: not shown). Without turns, the heading changes only
-/// by the pivot steps' sweeps and the tumbles' half turns:
-/// - Pivot step j moves the unit robot by `d_j`, `|d_j| <= sin(theta_max / 2)`, at right
-///   angles to its mean heading. With A in a sector of width `w` about `alpha` and `|A| >=
-///   g` there, `|A| = sum_i |d_i| cos(beta_i)` (beta_i: d_i's angle from A), and the other
-///   m - 1 steps give at most m - 1 reaches, so each step has `1 - cos beta_j <= E = m - g /
-///   sin(theta_max / 2)` (when E < 1). Every mean heading then lies within `acos(1 - E) + w /
-///   2` of the line `alpha + 90`, and every heading between primitives (the first step's
-///   start is the initial heading) within `gamma = acos(1 - E) + w / 2 + theta_max / 2` of it.
-/// - Each tumble moves B by a unit vector along the heading then, so `|B . u(alpha)| <= k
-///   sin(gamma)`; that raises g, and so on.
-/// - Without pivot steps, A = 0 and every tumble runs along the initial heading's line.
-///
-/// A sector is closed when its program is infeasible, needs more than `m` steps, or its lines
-/// miss the initial heading; sectors are split until `gamma` is below 90 degrees and the
-/// cuts stop rising.
+/// reaches the allowed set (`Ok(false)`: not shown). With designed starts the allowed set is
+/// not convex (their distances); it is covered by the regions of [`open_regions`] that `m`
+/// pivot steps can reach, and each is separated from what schedules without turns make
+/// ([`turn_free_apart`]).
 fn needs_a_turn(
     inst: &Instance,
     part: Part,
@@ -314,90 +290,203 @@ fn needs_a_turn(
     k: usize,
     m: usize,
 ) -> Result<bool, BoundFailure> {
-    let w = inst.pivot_cost();
-    let heading = inst.heading_deg;
-    let half_sweep = 0.5 * inst.limits.sweep_max_deg;
-    // The least |A| with the aim, or `None` when it needs more than m pivot steps.
-    let least_a = |aim: Aim| -> Result<Option<f64>, BoundFailure> {
-        let part = Part {
-            aim: Some(aim),
-            ..part
-        };
-        let root = match solve(inst, part, error_sq, Goal::Tumbles(k)) {
-            Ok(root) => root,
-            Err(BoundFailure::Infeasible) => return Ok(None),
-            Err(e) => return Err(e),
-        };
-        let enough = (m as f64 + 2.0 * ROUNDING_SLACK) / w;
-        let goal = Goal::Tumbles(k);
-        let g = match kept_apart(inst, part, error_sq, goal, root, enough, APART_SOLVES) {
-            Ok((g, _)) => g,
-            Err(BoundFailure::Infeasible) => return Ok(None),
-            Err(e) => return Err(e),
-        };
-        Ok((w * g - ROUNDING_SLACK <= m as f64).then_some(g))
-    };
-    let slack = |b: f64| b * (1.0 + 1e-9) + 1e-9;
-    if m == 0 {
-        let aim = Aim {
-            a_deg: None,
-            across_deg: heading + 90.0,
-            b_across: slack(0.0),
-        };
-        return Ok(least_a(aim)?.is_none());
+    // The convex relaxation first: it holds every region.
+    let mut points = Vec::new();
+    if turn_free_apart(inst, part, error_sq, k, m, &[], &mut points)? {
+        return Ok(true);
     }
-    let count = (360.0 / AIM_SECTOR_DEG).ceil() as usize;
-    let width = 360.0 / count as f64;
-    let mut open: Vec<(f64, f64)> = (0..count)
-        .map(|q| (q as f64 * width, (q + 1) as f64 * width))
-        .collect();
-    let mut examined = 0;
-    while let Some((from, to)) = open.pop() {
-        examined += 1;
-        if examined > AIM_SECTORS {
+    let limit = (m as f64 + 2.0 * ROUNDING_SLACK) / inst.pivot_cost();
+    let regions = open_regions(inst, part, error_sq, Goal::Tumbles(k), limit, APART_SOLVES)?;
+    if regions.len() > TURN_FREE_REGIONS || regions.iter().all(|apart| apart.is_empty()) {
+        return Ok(false);
+    }
+    for apart in &regions {
+        if !turn_free_apart(inst, part, error_sq, k, m, apart, &mut points)? {
             return Ok(false);
-        }
-        let (mid, half_width) = (0.5 * (from + to), 0.5 * (to - from));
-        let mut b_across = f64::INFINITY;
-        let split = loop {
-            let aim = Aim {
-                a_deg: Some((from, to)),
-                across_deg: mid,
-                b_across,
-            };
-            let Some(g) = least_a(aim)? else {
-                break false;
-            };
-            let e = m as f64 - (w * g - ROUNDING_SLACK);
-            let beta = (1.0 - e).clamp(-1.0, 1.0).acos().to_degrees();
-            let spread = beta + half_sweep;
-            let gamma = spread + half_width;
-            if gamma >= 90.0 {
-                if spread < 90.0 {
-                    break true;
-                }
-                return Ok(false);
-            }
-            // The initial heading starts the first pivot step.
-            let off = (heading - mid - 90.0).rem_euclid(180.0);
-            if off.min(180.0 - off) > gamma {
-                break false;
-            }
-            let next = slack(k as f64 * gamma.to_radians().sin());
-            if next >= b_across * (1.0 - 1e-6) {
-                break true;
-            }
-            b_across = next;
-        };
-        if split {
-            if 2.0 * half_width <= AIM_MIN_DEG {
-                return Ok(false);
-            }
-            open.push((from, mid));
-            open.push((mid, to));
         }
     }
     Ok(true)
+}
+
+/// Most regions of designed starts [`needs_a_turn`] separates one by one.
+const TURN_FREE_REGIONS: usize = 8;
+
+/// Grid points over 180 degrees of the heading in [`turn_free_apart`]'s support function.
+const TURN_FREE_BINS: usize = 360;
+
+/// Finest grid of [`turn_free_apart`]'s support function where only the grid's slack stands
+/// in the way of a proof: 31 times [`TURN_FREE_BINS`].
+const TURN_FREE_FINEST: usize = 11_160;
+
+/// Most grid points times pivot steps of that support function (its table of steps holds 16
+/// bytes per cell).
+const TURN_FREE_CELLS: usize = 1 << 20;
+
+/// Most rounds of [`turn_free_apart`] before it gives up.
+const TURN_FREE_ROUNDS: usize = 24;
+
+/// Most support points [`turn_free_apart`] holds: they are points of one set, so the search
+/// over one region starts from those found for the regions before.
+const TURN_FREE_POINTS: usize = 96;
+
+/// Whether no schedule of `part` with `k` tumbles, `m` pivot steps and no turn reaches the
+/// allowed set (`Ok(false)`: not shown), by a hyperplane that separates the allowed set from
+/// every (A, B) such schedules make ([`TurnFree`]'s support function bounds them). The
+/// hyperplane is found as Gilbert's algorithm finds the distance of two convex sets: the
+/// closest points of the allowed set and of the hull of the support points found so far (a
+/// conic solve), the support point of the direction between them, again. The certificate
+/// is a last solve: the least of the hyperplane's function over the allowed set lies above
+/// the support function's bound.
+fn turn_free_apart(
+    inst: &Instance,
+    part: Part,
+    error_sq: f64,
+    k: usize,
+    m: usize,
+    apart: &[Apart],
+    points: &mut Vec<[f64; 4]>,
+) -> Result<bool, BoundFailure> {
+    let tf = TurnFree {
+        heading_deg: inst.heading_deg,
+        sweep_min_deg: inst.limits.sweep_min_deg,
+        sweep_max_deg: inst.limits.sweep_max_deg,
+        m,
+        k,
+        bins: TURN_FREE_BINS,
+    };
+    let goal = Goal::Within { k, m };
+    let ab = |x: &[f64], v: RegionVars| [x[v.a], x[v.a + 1], x[v.b], x[v.b + 1]];
+    let dot = |l: &[f64; 4], x: &[f64; 4]| l.iter().zip(x).map(|(p, q)| p * q).sum::<f64>();
+    // The support at l; where only the grid's slack keeps it from below `level`, again on a
+    // grid fine enough (the slack is proportional to the spacing), skipping the states this
+    // grid's bounds put below the level.
+    let finest = (TURN_FREE_CELLS / m.max(1)).clamp(TURN_FREE_BINS, TURN_FREE_FINEST);
+    let support = |l: &[f64; 4], level: f64| {
+        let (la, lb) = (Point::new(l[0], l[1]), Point::new(l[2], l[3]));
+        let point = |s: &Support| [s.a.x, s.a.y, s.b.x, s.b.y];
+        let s = tf.support(la, lb)?;
+        let room = level - ROUNDING_SLACK - (s.upper - s.slack);
+        if s.upper < level - ROUNDING_SLACK || room <= 0.0 {
+            return Some((s.upper, point(&s)));
+        }
+        let coarse = tf.to_go(la, lb)?;
+        let (mut best, mut ratio) = ((s.upper, point(&s)), 1);
+        let (mut slack, mut room) = (s.slack, room);
+        loop {
+            // Odd multiples of this grid, each finer one pruned by this grid's bounds.
+            // At most three times finer at once: a finer grid often finds a path above the
+            // level, and then no finer one is needed.
+            let wanted = ratio * ((slack / (0.7 * room)).ceil() as usize).max(2);
+            ratio = (wanted | 1).clamp(ratio + 2, 3 * ratio);
+            if ratio * tf.bins > finest {
+                return Some(best);
+            }
+            let fine = TurnFree {
+                bins: ratio * tf.bins,
+                ..tf.clone()
+            };
+            let f = fine.support_below(la, lb, Some((level - ROUNDING_SLACK, &coarse)))?;
+            if f.sweeps_deg.len() == m {
+                best = (f.upper, point(&f));
+            } else {
+                best.0 = f.upper;
+            }
+            room = level - ROUNDING_SLACK - (f.upper - f.slack);
+            if f.upper < level - ROUNDING_SLACK || room <= 0.0 {
+                return Some(best);
+            }
+            slack = f.slack;
+        }
+    };
+    let (prog, vars) = region_program(inst, part, error_sq, goal, apart);
+    let sol = inst.solve_substituted(&prog);
+    let x0 = match sol.status {
+        SolveStatus::Solved => ab(&sol.x, vars),
+        SolveStatus::Infeasible => return Ok(true),
+        _ => return Err(BoundFailure::Solver(sol.detail)),
+    };
+    let norm0 = dot(&x0, &x0).sqrt();
+    let first = if norm0 > 1e-9 {
+        x0.map(|c| c / norm0)
+    } else {
+        [1.0, 0.0, 0.0, 0.0]
+    };
+    if points.is_empty() {
+        let Some((_, y)) = support(&first, f64::NEG_INFINITY) else {
+            return Ok(false);
+        };
+        points.push(y);
+    }
+    for _ in 0..TURN_FREE_ROUNDS {
+        let (mut prog, vars) = region_program(inst, part, error_sq, goal, apart);
+        let mu = prog.add_vars(points.len());
+        let t = prog.add_vars(1);
+        (0..points.len()).for_each(|i| prog.ge(vec![(mu + i, 1.0)], 0.0));
+        prog.eq((0..points.len()).map(|i| (mu + i, 1.0)).collect(), 1.0);
+        let at = [vars.a, vars.a + 1, vars.b, vars.b + 1];
+        let parts = (0..4)
+            .map(|c| {
+                let mut e: Linear = vec![(at[c], 1.0)];
+                e.extend(points.iter().enumerate().map(|(i, y)| (mu + i, -y[c])));
+                (e, 0.0)
+            })
+            .collect();
+        prog.norm_le((vec![(t, 1.0)], 0.0), parts);
+        prog.cost(t, 1.0);
+        let sol = inst.solve_substituted(&prog);
+        match sol.status {
+            SolveStatus::Solved => {}
+            // The hull is never empty: the allowed set is.
+            SolveStatus::Infeasible => return Ok(true),
+            _ => return Ok(false),
+        }
+        let x = ab(&sol.x, vars);
+        let mut y = [0.0; 4];
+        for (i, p) in points.iter().enumerate() {
+            (0..4).for_each(|c| y[c] += sol.x[mu + i] * p[c]);
+        }
+        let gap: [f64; 4] = std::array::from_fn(|c| x[c] - y[c]);
+        let dist = dot(&gap, &gap).sqrt();
+        if dist < 1e-7 {
+            return Ok(false);
+        }
+        let l = gap.map(|c| c / dist);
+        let Some((upper, y_new)) = support(&l, dot(&l, &x)) else {
+            return Ok(false);
+        };
+        if upper < dot(&l, &x) - ROUNDING_SLACK {
+            // The certificate: the least of l over the allowed set, below the support's
+            // bound (again at that level where the solver's least is a little lower).
+            let (mut prog, vars) = region_program(inst, part, error_sq, goal, apart);
+            for (c, &i) in [vars.a, vars.a + 1, vars.b, vars.b + 1].iter().enumerate() {
+                prog.cost(i, l[c]);
+            }
+            let sol = inst.solve_substituted(&prog);
+            let least = match sol.status {
+                SolveStatus::Solved => dot(&l, &ab(&sol.x, vars)),
+                SolveStatus::Infeasible => return Ok(true),
+                _ => return Ok(false),
+            };
+            // A solve to reduced accuracy (Clarabel's AlmostSolved: gaps and residuals
+            // within 5e-5 and 1e-4) is trusted a thousandth less.
+            let margin = if sol.detail == "Solved" {
+                ROUNDING_SLACK
+            } else {
+                1e-3 * (1.0 + least.abs())
+            };
+            let least = least - margin;
+            if upper < least {
+                return Ok(true);
+            }
+            let again = support(&l, least + ROUNDING_SLACK).map(|s| s.0);
+            return Ok(again.is_some_and(|upper| upper < least));
+        }
+        if points.len() >= TURN_FREE_POINTS {
+            return Ok(false);
+        }
+        points.push(y_new);
+    }
+    Ok(false)
 }
 
 /// Whether every schedule of `part` with `n` primitives (pivot steps and tumbles) has a
@@ -560,7 +649,6 @@ impl Piece for &Choice {
         Part {
             choice: self,
             sector: None,
-            aim: None,
         }
     }
 }
@@ -671,23 +759,11 @@ pub fn pivot_bound(inst: &Instance, choice: &Choice) -> f64 {
     (inst.pivot_cost() * least[0].hypot(least[1]) * (1.0 - 1e-6) - 1e-6).max(0.0)
 }
 
-/// One convex piece of a choice's allowed set: the choice, and its rotation sector if any;
-/// with an [`Aim`], only what a schedule without turns can make there.
+/// One convex piece of a choice's allowed set: the choice, and its rotation sector if any.
 #[derive(Clone, Copy)]
 pub(crate) struct Part<'a> {
     choice: &'a Choice,
     sector: Option<Sector>,
-    aim: Option<Aim>,
-}
-
-/// What a schedule without turns implies for (A, B) ([`needs_a_turn`]): A's direction within
-/// `a_deg` (a sector narrower than 180 degrees; `None`: any), and `|B . u(across_deg)| <=
-/// b_across`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Aim {
-    a_deg: Option<(f64, f64)>,
-    across_deg: f64,
-    b_across: f64,
 }
 
 /// The integer search over tumble counts for one choice, from the continuous optimum's |B*|;
@@ -884,11 +960,7 @@ fn kept_apart(
     max_solves: usize,
 ) -> Result<(f64, Sides), BoundFailure> {
     let d = kept_distance(inst);
-    let n = inst.n();
-    let pairs: Vec<(usize, usize)> = (0..n)
-        .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
-        .filter(|&(i, j)| inst.slots[i].start.is_none() || inst.slots[j].start.is_none())
-        .collect();
+    let pairs = designed_pairs(inst);
     if d <= 0.0 || pairs.is_empty() {
         return Ok((root.value, Vec::new()));
     }
@@ -902,12 +974,8 @@ fn kept_apart(
             return Err(BoundFailure::Infeasible);
         };
         let region = open.swap_remove(k);
-        let worst = pairs
-            .iter()
-            .map(|&(i, j)| (i, j, region.starts[i] - region.starts[j]))
-            .filter(|(_, _, v)| v.norm() < d - 1e-6)
-            .min_by(|x, y| x.2.norm().total_cmp(&y.2.norm()));
-        let Some((i, j, v)) = worst.filter(|_| solves < max_solves && region.value < enough) else {
+        let worst = closest_pair(&region, &pairs, d);
+        let Some(pair) = worst.filter(|_| solves < max_solves && region.value < enough) else {
             let sides = (region.apart.iter())
                 .map(|a| {
                     let v = region.starts[a.i] - region.starts[a.j];
@@ -921,25 +989,104 @@ fn kept_apart(
                 .collect();
             return Ok((region.value.max(floor), sides));
         };
-        let towards = if v.norm() > 1e-9 {
-            v.y.atan2(v.x).to_degrees()
-        } else {
-            0.0
-        };
-        for sector in split(&region.apart, i, j, towards) {
-            let mut apart: Vec<Apart> = (region.apart.iter())
-                .filter(|a| (a.i, a.j) != (i, j))
-                .copied()
-                .collect();
-            apart.push(sector);
-            solves += 1;
-            match solve_region(inst, part, error_sq, goal, &apart) {
-                Ok(child) => open.push(child),
-                Err(BoundFailure::Infeasible) => {}
-                Err(e) => return Err(e),
-            }
+        let (children, count) = children(inst, part, error_sq, goal, &region, pair)?;
+        solves += count;
+        open.extend(children);
+    }
+}
+
+/// The pairs of robots whose starts a bound program designs (not both given).
+fn designed_pairs(inst: &Instance) -> Vec<(usize, usize)> {
+    let n = inst.n();
+    (0..n)
+        .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+        .filter(|&(i, j)| inst.slots[i].start.is_none() || inst.slots[j].start.is_none())
+        .collect()
+}
+
+/// The pair of `pairs` whose starts `region` puts closest, when closer than `d`, and their
+/// offset.
+fn closest_pair(
+    region: &Region,
+    pairs: &[(usize, usize)],
+    d: f64,
+) -> Option<(usize, usize, Point)> {
+    pairs
+        .iter()
+        .map(|&(i, j)| (i, j, region.starts[i] - region.starts[j]))
+        .filter(|(_, _, v)| v.norm() < d - 1e-6)
+        .min_by(|x, y| x.2.norm().total_cmp(&y.2.norm()))
+}
+
+/// `region` split over the sectors of pair (i, j) ([`split`]) at its offset `v`: the children
+/// that are feasible, and how many solves that took.
+fn children(
+    inst: &Instance,
+    part: Part,
+    error_sq: f64,
+    goal: Goal,
+    region: &Region,
+    (i, j, v): (usize, usize, Point),
+) -> Result<(Vec<Region>, usize), BoundFailure> {
+    let towards = if v.norm() > 1e-9 {
+        v.y.atan2(v.x).to_degrees()
+    } else {
+        0.0
+    };
+    let sectors = split(&region.apart, i, j, towards);
+    let mut out = Vec::with_capacity(sectors.len());
+    for &sector in &sectors {
+        let mut apart: Vec<Apart> = (region.apart.iter())
+            .filter(|a| (a.i, a.j) != (i, j))
+            .copied()
+            .collect();
+        apart.push(sector);
+        match solve_region(inst, part, error_sq, goal, &apart) {
+            Ok(child) => out.push(child),
+            Err(BoundFailure::Infeasible) => {}
+            Err(e) => return Err(e),
         }
     }
+    Ok((out, sectors.len()))
+}
+
+/// The regions of the bound program `goal` (their pairs' sectors) that may hold a point of
+/// value below `limit` whose designed starts keep every distance: [`kept_apart`]'s search,
+/// depth first, keeping each region it does not split (every pair apart, or the budget of
+/// `max_solves` solves spent) and dropping those at or above `limit`. Together they hold every
+/// such point.
+fn open_regions(
+    inst: &Instance,
+    part: Part,
+    error_sq: f64,
+    goal: Goal,
+    limit: f64,
+    max_solves: usize,
+) -> Result<Vec<Vec<Apart>>, BoundFailure> {
+    let d = kept_distance(inst);
+    let pairs = designed_pairs(inst);
+    let root = match solve_region(inst, part, error_sq, goal, &[]) {
+        Ok(root) => root,
+        Err(BoundFailure::Infeasible) => return Ok(Vec::new()),
+        Err(e) => return Err(e),
+    };
+    let mut todo = vec![root];
+    let mut kept = Vec::new();
+    let mut solves = 1;
+    while let Some(region) = todo.pop() {
+        if region.value >= limit {
+            continue;
+        }
+        let worst = closest_pair(&region, &pairs, d);
+        let Some(pair) = worst.filter(|_| d > 0.0 && solves < max_solves) else {
+            kept.push(region.apart);
+            continue;
+        };
+        let (children, count) = children(inst, part, error_sq, goal, &region, pair)?;
+        solves += count;
+        todo.extend(children);
+    }
+    Ok(kept)
 }
 
 /// The sectors that replace pair (i, j)'s sector in `apart` (the whole turn when it has
@@ -1004,6 +1151,49 @@ fn solve_region(
     goal: Goal,
     apart: &[Apart],
 ) -> Result<Region, BoundFailure> {
+    let (prog, vars) = region_program(inst, part, error_sq, goal, apart);
+    let RegionVars { a, b, p } = vars;
+    let n = inst.n();
+    let sol = inst.solve_substituted(&prog);
+    match sol.status {
+        SolveStatus::Solved => {
+            let norm = |i: usize| sol.x[i].hypot(sol.x[i + 1]);
+            let value = match goal {
+                Goal::Relaxed => inst.pivot_cost() * norm(a) + norm(b),
+                Goal::Tumbles(_) => norm(a),
+                Goal::Extent { axis, .. } => sol.x[a + axis],
+                Goal::Within { .. } => 0.0,
+            };
+            Ok(Region {
+                apart: apart.to_vec(),
+                value,
+                b_norm: norm(b),
+                starts: (0..n)
+                    .map(|i| Point::new(sol.x[p + 2 * i], sol.x[p + 2 * i + 1]))
+                    .collect(),
+            })
+        }
+        SolveStatus::Infeasible => Err(BoundFailure::Infeasible),
+        _ => Err(BoundFailure::Solver(sol.detail)),
+    }
+}
+
+/// Where a bound program keeps A, B and the starts.
+#[derive(Debug, Clone, Copy)]
+struct RegionVars {
+    a: usize,
+    b: usize,
+    p: usize,
+}
+
+/// The program [`solve_region`] solves.
+fn region_program(
+    inst: &Instance,
+    part: Part,
+    error_sq: f64,
+    goal: Goal,
+    apart: &[Apart],
+) -> (Program, RegionVars) {
     let choice = part.choice;
     let n = inst.n();
     let mut prog = Program::new();
@@ -1032,6 +1222,10 @@ fn solve_region(
             prog.le(var(tb), k as f64);
         }
         Goal::Extent { axis, sign } => prog.cost(a + axis, sign),
+        Goal::Within { k, m } => {
+            prog.le(var(tb), k as f64);
+            prog.le(var(ta), m as f64 / inst.pivot_cost());
+        }
     }
     if error_sq <= EXACT_ERROR_SQ {
         (0..2 * n).for_each(|k| prog.eq(var(e + k), 0.0));
@@ -1081,43 +1275,13 @@ fn solve_region(
             min_radius(inst),
         );
     }
-    if let Some(aim) = part.aim {
-        if let Some((from_deg, to_deg)) = aim.a_deg {
-            let dir = |x: f64, y: f64| -> Linear { vec![(a, x), (a + 1, y)] };
-            in_sector(&mut prog, dir, from_deg, to_deg, 0.0);
-        }
-        if aim.b_across.is_finite() {
-            let n = heading_vector(aim.across_deg);
-            prog.bound_expr(vec![(b, n.x), (b + 1, n.y)], -aim.b_across, aim.b_across);
-        }
-    }
     let d = kept_distance(inst);
     for sector in apart {
         let (pi, pj) = (p + 2 * sector.i, p + 2 * sector.j);
         let v = |x: f64, y: f64| -> Linear { vec![(pi, x), (pi + 1, y), (pj, -x), (pj + 1, -y)] };
         in_sector(&mut prog, v, sector.from_deg, sector.to_deg, d);
     }
-    let sol = inst.solve_substituted(&prog);
-    match sol.status {
-        SolveStatus::Solved => {
-            let norm = |i: usize| sol.x[i].hypot(sol.x[i + 1]);
-            let value = match goal {
-                Goal::Relaxed => inst.pivot_cost() * norm(a) + norm(b),
-                Goal::Tumbles(_) => norm(a),
-                Goal::Extent { axis, .. } => sol.x[a + axis],
-            };
-            Ok(Region {
-                apart: apart.to_vec(),
-                value,
-                b_norm: norm(b),
-                starts: (0..n)
-                    .map(|i| Point::new(sol.x[p + 2 * i], sol.x[p + 2 * i + 1]))
-                    .collect(),
-            })
-        }
-        SolveStatus::Infeasible => Err(BoundFailure::Infeasible),
-        _ => Err(BoundFailure::Solver(sol.detail)),
-    }
+    (prog, RegionVars { a, b, p })
 }
 
 #[cfg(test)]
@@ -1222,7 +1386,6 @@ min_distance_mm = 11
         let part = Part {
             choice: &choices[0],
             sector: None,
-            aim: None,
         };
         let root = solve(&inst, part, 0.0, Goal::Tumbles(10)).unwrap();
         // Without the distance the starts coincide: |A| = 2.
@@ -1310,10 +1473,41 @@ min_distance_mm = 11
         ];
         let targets: Vec<Point> = robots.iter().map(|&(s, p)| p + s * a + 10.0 * b).collect();
         assert_eq!(least_over_choices(&given(&robots, &targets)), 10);
-        // Tumbles along the initial heading's line need no turn: nine stay nine.
+        // Nor without one from heading 0 when B = (3, 0): the first sweep starts at the
+        // heading, so six steps reach at most about 5.7 full steps across it.
         let b = Point::new(3.0, 0.0);
         let targets: Vec<Point> = robots.iter().map(|&(s, p)| p + s * a + 10.0 * b).collect();
+        assert_eq!(least_over_choices(&given(&robots, &targets)), 10);
+        // At 4.9 full steps, five pivot steps and three tumbles would do, but five steps
+        // from heading 0 reach about 4.7 across it: eight become nine, which three tumbles,
+        // a turn by -20 deg and five sweeps of +-40 deg meet.
+        let a = Point::new(0.0, 4.9 * reach);
+        let targets: Vec<Point> = robots.iter().map(|&(s, p)| p + s * a + 10.0 * b).collect();
         assert_eq!(least_over_choices(&given(&robots, &targets)), 9);
+        // Tumbles along the heading the walk leaves: five steps of +-39 deg from heading 0,
+        // then three tumbles at heading 39. Eight stay eight.
+        use crate::motion::{PivotEnd, Primitive, TumbleSense};
+        let (mut a, mut b, mut h) = (Point::zeros(), Point::zeros(), 0.0);
+        let mut prims: Vec<Primitive> = (0..5)
+            .map(|j| match j % 2 {
+                0 => Primitive::pivot(PivotEnd::S, 39.0),
+                _ => Primitive::pivot(PivotEnd::N, -39.0),
+            })
+            .collect();
+        prims.extend(
+            [
+                TumbleSense::Forward,
+                TumbleSense::Backward,
+                TumbleSense::Forward,
+            ]
+            .map(|sense| Primitive::Tumble { sense }),
+        );
+        for p in &prims {
+            let (da, db, next) = crate::sim::unit_motion(p, h, 1.0);
+            (a, b, h) = (a + da, b + db, next);
+        }
+        let targets: Vec<Point> = robots.iter().map(|&(s, p)| p + s * a + 10.0 * b).collect();
+        assert_eq!(least_over_choices(&given(&robots, &targets)), 8);
     }
 
     #[test]

@@ -15,6 +15,7 @@ pub mod path;
 pub mod regions;
 pub mod relaxed;
 pub mod synthesis;
+pub(crate) mod turn_free;
 
 use crate::geometry::Point;
 use crate::motion::Schedule;
