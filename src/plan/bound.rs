@@ -322,6 +322,12 @@ const TURN_FREE_FINEST: usize = 11_160;
 /// bytes per cell).
 const TURN_FREE_CELLS: usize = 1 << 20;
 
+/// Ratio of successive distances in [`turn_free_apart`] above which the search has stalled.
+const STALLED: f64 = 0.9;
+
+/// Most rounds of one [`turn_free_apart`] whose support is refined to a finer grid.
+const TURN_FREE_REFINES: usize = 6;
+
 /// Most rounds of [`turn_free_apart`] before it gives up.
 const TURN_FREE_ROUNDS: usize = 24;
 
@@ -361,12 +367,12 @@ fn turn_free_apart(
     // grid fine enough (the slack is proportional to the spacing), skipping the states this
     // grid's bounds put below the level.
     let finest = (TURN_FREE_CELLS / m.max(1)).clamp(TURN_FREE_BINS, TURN_FREE_FINEST);
-    let support = |l: &[f64; 4], level: f64| {
+    let support = |l: &[f64; 4], level: f64, refine: bool| {
         let (la, lb) = (Point::new(l[0], l[1]), Point::new(l[2], l[3]));
         let point = |s: &Support| [s.a.x, s.a.y, s.b.x, s.b.y];
         let s = tf.support(la, lb)?;
         let room = level - ROUNDING_SLACK - (s.upper - s.slack);
-        if s.upper < level - ROUNDING_SLACK || room <= 0.0 {
+        if !refine || s.upper < level - ROUNDING_SLACK || room <= 0.0 {
             return Some((s.upper, point(&s)));
         }
         let coarse = tf.to_go(la, lb)?;
@@ -412,12 +418,13 @@ fn turn_free_apart(
         [1.0, 0.0, 0.0, 0.0]
     };
     if points.is_empty() {
-        let Some((_, y)) = support(&first, f64::NEG_INFINITY) else {
+        let Some((_, y)) = support(&first, f64::NEG_INFINITY, false) else {
             return Ok(false);
         };
         points.push(y);
     }
-    for _ in 0..TURN_FREE_ROUNDS {
+    let (mut last_dist, mut refines) = (f64::INFINITY, 0);
+    for round in 0..TURN_FREE_ROUNDS {
         let (mut prog, vars) = region_program(inst, part, error_sq, goal, apart);
         let mu = prog.add_vars(points.len());
         let t = prog.add_vars(1);
@@ -451,7 +458,13 @@ fn turn_free_apart(
             return Ok(false);
         }
         let l = gap.map(|c| c / dist);
-        let Some((upper, y_new)) = support(&l, dot(&l, &x)) else {
+        // A finer grid only once the distance stalls (or at the last round), and a few
+        // times: before, the direction is still far from a separating one.
+        let stalled = dist > STALLED * last_dist || round + 1 == TURN_FREE_ROUNDS;
+        let refine = stalled && refines < TURN_FREE_REFINES;
+        refines += usize::from(refine);
+        last_dist = dist;
+        let Some((upper, y_new)) = support(&l, dot(&l, &x), refine) else {
             return Ok(false);
         };
         if upper < dot(&l, &x) - ROUNDING_SLACK {
@@ -478,7 +491,7 @@ fn turn_free_apart(
             if upper < least {
                 return Ok(true);
             }
-            let again = support(&l, least + ROUNDING_SLACK).map(|s| s.0);
+            let again = support(&l, least + ROUNDING_SLACK, true).map(|s| s.0);
             return Ok(again.is_some_and(|upper| upper < least));
         }
         if points.len() >= TURN_FREE_POINTS {
