@@ -280,11 +280,20 @@ pub fn connected(
     }
     let mut seen = vec![false; nx * ny];
     seen[start.1 * nx + start.0] = true;
-    let mut queue = std::collections::VecDeque::from([start]);
-    while let Some((i, j)) = queue.pop_front() {
+    // Depth first, each cell's neighbours nearest the goal first: the same cells are reachable
+    // in any order, and where the goal is reachable this finds it after far fewer of them than
+    // a breadth-first search; where it is not, it visits as many at the same cost.
+    let away = |(i, j): (usize, usize)| {
+        let (di, dj) = (i.abs_diff(goal.0), j.abs_diff(goal.1));
+        di * di + dj * dj
+    };
+    let mut stack = vec![start];
+    let mut next: Vec<(usize, usize)> = Vec::with_capacity(8);
+    while let Some((i, j)) = stack.pop() {
         if (i, j) == goal {
             return true;
         }
+        next.clear();
         for (di, dj) in [
             (-1, -1),
             (-1, 0),
@@ -302,9 +311,12 @@ pub fn connected(
             let (a, b) = (a as usize, b as usize);
             if !seen[b * nx + a] && may_be_free(a, b) {
                 seen[b * nx + a] = true;
-                queue.push_back((a, b));
+                next.push((a, b));
             }
         }
+        // The nearest on top.
+        next.sort_unstable_by_key(|&c| std::cmp::Reverse(away(c)));
+        stack.extend_from_slice(&next);
     }
     false
 }
