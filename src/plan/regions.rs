@@ -282,7 +282,7 @@ pub fn connected(
     seen[start.1 * nx + start.0] = true;
     // Depth first, each cell's neighbours nearest the goal first: the same cells are reachable
     // in any order, and where the goal is reachable this finds it after far fewer of them than
-    // a breadth-first search; where it is not, it visits as many at the same cost.
+    // a breadth-first search; where it is not, it visits as many, each a little dearer (the sort).
     let away = |(i, j): (usize, usize)| {
         let (di, dj) = (i.abs_diff(goal.0), j.abs_diff(goal.1));
         di * di + dj * dj
