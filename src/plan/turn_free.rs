@@ -17,8 +17,8 @@
 //! `sin(|theta| / 2)` over that sweep range (within the limits) times the largest `|l_A .
 //! u(mean + 90)|` over that mean range, and a tumble's likewise over its cell. Every path
 //! visits a sequence of cells whose steps the grid allows, so the grid's maximum bounds the
-//! true one ([`Support::upper`]); the bound is tight to second order where the weights align
-//! with the headings, first order elsewhere.
+//! true one ([`Support::upper`]). Its excess is first order in `delta` (measured: about half
+//! of what rounding each heading to the grid would allow).
 
 use crate::geometry::Point;
 use crate::sim::heading_vector;
