@@ -392,6 +392,7 @@ fn turn_free_apart(
                 ..tf.clone()
             };
             let f = fine.support_below(la, lb, Some((level - ROUNDING_SLACK, &coarse)))?;
+            // A schedule of its own unless every path was skipped.
             if f.sweeps_deg.len() == m {
                 best = (f.upper, point(&f));
             } else {

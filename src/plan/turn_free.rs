@@ -47,7 +47,8 @@ pub(crate) struct Support {
     pub a: Point,
     pub b: Point,
     /// A schedule near the best: the grid's best path with its sweeps moved into the limits
-    /// (read by the tests). `a` and `b` are its.
+    /// (read by the tests). `a` and `b` are its. Empty, and `a` and `b` zero, when
+    /// [`TurnFree::support_below`] skipped every path (it skips none when `m` is 0).
     #[allow(dead_code)]
     pub sweeps_deg: Vec<f64>,
     /// How many of its pivot steps come before its tumbles (read by the tests).
