@@ -520,13 +520,20 @@ fn a_free_rotations_least_radius_tightens_the_duration_bound() {
 fn robots_passing_each_other_count_their_detour_in_the_bound() {
     // order_change: A = (-14, 0) and B = (7.5, 0) are fixed, and the 3 mm and 5 mm robots must
     // pass: A goes around the disc of radius 11 / 2 about (-7.5, 0). Tangent, arc, tangent:
-    // a pivot step carries A at most theta_max / 2 = 20 deg of arc, so M >= 54, and K >= 8.
-    let (r0, d0, d1) = (5.5f64, 7.5f64, 6.5f64);
-    let path = (d0 * d0 - r0 * r0).sqrt()
-        + (d1 * d1 - r0 * r0).sqrt()
-        + r0 * (std::f64::consts::PI - (r0 / d0).acos() - (r0 / d1).acos());
-    let pivots = (path / 20f64.to_radians()).ceil();
-    assert_eq!(pivots, 54.0);
+    // a pivot step carries A at most theta_max / 2 = 20 deg of arc, so M >= 54; its chord,
+    // at most sin(20 deg) long, lies within the sagitta (1 - cos(20 deg)) / 2 of that arc, so
+    // the chords go around the disc shrunk by it: M >= 55. And K >= 8.
+    let around = |r0: f64| {
+        let (d0, d1) = (7.5f64, 6.5f64);
+        (d0 * d0 - r0 * r0).sqrt()
+            + (d1 * d1 - r0 * r0).sqrt()
+            + r0 * (std::f64::consts::PI - (r0 / d0).acos() - (r0 / d1).acos())
+    };
+    let arcs = (around(5.5) / 20f64.to_radians()).ceil();
+    assert_eq!(arcs, 54.0);
+    let sagitta = 0.5 * (1.0 - 20f64.to_radians().cos());
+    let pivots = (around(5.5 - sagitta) / 20f64.to_radians().sin()).ceil();
+    assert_eq!(pivots, 55.0);
     let bound_s = (pivots + 8.0) / 2.0;
     for name in ["exact", "relaxed"] {
         let r = solve("order_change.toml", name);

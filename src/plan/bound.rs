@@ -19,7 +19,7 @@
 //!
 //! With given starts, the robots' distance adds a floor on M: the A path must go around the
 //! discs where two robots would be too close, and a pivot step moves A along an arc of at most
-//! `theta_max / 2` ([`pivot_floor`]).
+//! `theta_max / 2`, over a chord of at most `sin(theta_max / 2)` ([`pivot_floor`]).
 //!
 //! With designed starts, the robots' distance there is not convex either: each tumble count's
 //! program is searched over sectors of the directions between close starts ([`kept_apart`]).
@@ -863,11 +863,15 @@ fn tumble_total(
 /// Least pivot steps of any plan of `part` that keeps every pair of robots apart: with given
 /// starts and equal tumble lengths, robots i and j are closer than d exactly while A is in
 /// the open disc of radius `d / |s_i - s_j|` about `-(p_i - p_j) / (s_i - s_j)` (MODEL.md).
-/// A pivot step carries A along an arc of length `theta / 2`, so the A path, at most `M
-/// theta_max / 2` long, goes from 0 around those discs to the final A. That A lies in the
-/// allowed set's bounding box, within `rho` of its centre `c`; with the discs shrunk by
-/// `rho`, the path continued straight to `c` avoids them, so it is at least the shortest
-/// such path to `c` less `rho`. Zero without given starts or without a distance to keep.
+/// A pivot step carries A along an arc of radius 1/2 through theta: of length `theta / 2`,
+/// over a chord of `sin(theta / 2)` that lies within its sagitta `(1 - cos(theta / 2)) / 2`
+/// of the arc. So the A path, at most `M theta_max / 2` long, goes from 0 around those discs
+/// to the final A, and the polyline of its chords, at most `M sin(theta_max / 2)` long,
+/// around the discs shrunk by the largest sagitta; the larger of the two floors holds. That
+/// A lies in the allowed set's bounding box, within `rho` of its centre `c`; with the discs
+/// shrunk by `rho` more, either path continued straight to `c` avoids them, so it is at
+/// least the shortest such path to `c` less `rho`. Zero without given starts or without a
+/// distance to keep.
 fn pivot_floor(inst: &Instance, part: Part, error_sq: f64) -> Result<f64, BoundFailure> {
     let d = inst.limits.min_distance_mm;
     let starts: Option<Vec<Point>> = inst.slots.iter().map(|s| s.start).collect();
@@ -895,14 +899,18 @@ fn pivot_floor(inst: &Instance, part: Part, error_sq: f64) -> Result<f64, BoundF
     }
     let centre = Point::new(0.5 * (side[0] + side[1]), 0.5 * (side[2] + side[3]));
     let rho = 0.5 * (side[1] - side[0]).hypot(side[3] - side[2]) + ROUNDING_SLACK;
-    let shrunk: Vec<(Point, f64)> = discs
-        .into_iter()
-        .filter(|&(_, r)| r > rho)
-        .map(|(c, r)| (c, r - rho))
-        .collect();
-    let path = detour::shortest_path_around_discs(Point::zeros(), centre, &shrunk) - rho;
-    let arc_per_step = 0.5 * inst.limits.sweep_max_deg.to_radians();
-    Ok((path / arc_per_step).max(0.0))
+    let path = |less: f64| {
+        let shrunk: Vec<(Point, f64)> = discs
+            .iter()
+            .filter(|&&(_, r)| r > rho + less)
+            .map(|&(c, r)| (c, r - rho - less))
+            .collect();
+        detour::shortest_path_around_discs(Point::zeros(), centre, &shrunk) - rho
+    };
+    let half_sweep = 0.5 * inst.limits.sweep_max_deg.to_radians();
+    let arcs = path(0.0) / half_sweep;
+    let chords = path(inst.zigzag()) / half_sweep.sin();
+    Ok(arcs.max(chords).max(0.0))
 }
 
 /// Pairs of robots `(i, j)` with designed starts and the unit direction of `p_i - p_j` on
