@@ -138,6 +138,23 @@ struct ShapeFit<'a> {
     budget: std::cell::Cell<usize>,
     /// The last point evaluated and its evaluation.
     last: std::cell::RefCell<Option<(Vec<f64>, Evaluation)>>,
+    /// Buffers every evaluation reuses.
+    scratch: std::cell::RefCell<Scratch>,
+}
+
+/// The working arrays of [`ShapeFit::evaluate`], kept between evaluations.
+#[derive(Debug, Default)]
+struct Scratch {
+    units: Vec<Point>,
+    vars: Vec<(usize, f64)>,
+    stations: Vec<(Point, Point)>,
+    p1: Vec<[f64; 4]>,
+    p0: Vec<[f64; 4]>,
+    weight: Vec<[f64; 4]>,
+    weighted_k: Vec<f64>,
+    at: Vec<Point>,
+    suffix_w: Vec<[f64; 4]>,
+    suffix_k: Vec<f64>,
 }
 
 /// Most cost and gradient evaluations of one fit.
@@ -158,22 +175,27 @@ impl ShapeFit<'_> {
     /// Angle (rad) of each primitive's variable, and its derivative by z.
     fn angle(&self, p: &Prim, z: f64) -> (f64, f64) {
         match *p {
-            Prim::Pivot { sign, .. } => (
-                sign * (self.mid + self.half * z.sin()),
-                sign * self.half * z.cos(),
-            ),
+            Prim::Pivot { sign, .. } => {
+                let (sin, cos) = z.sin_cos();
+                (sign * (self.mid + self.half * sin), sign * self.half * cos)
+            }
             Prim::Turn => (z, 1.0),
             Prim::Tumble { .. } => (0.0, 0.0),
         }
     }
 
     /// Unit headings before and after each primitive (the heading summed along, a tumble
-    /// adding half a turn), and (primitive index, d angle / dz) of each variable.
-    fn headings(&self, z: &[f64]) -> (Vec<Point>, Vec<(usize, f64)>) {
+    /// adding half a turn) into `u`, and (primitive index, d angle / dz) of each variable
+    /// into `vars`.
+    fn headings(&self, z: &[f64], u: &mut Vec<Point>, vars: &mut Vec<(usize, f64)>) {
         let mut psi = self.goal.heading_deg.to_radians();
-        let mut u = Vec::with_capacity(self.prims.len() + 1);
-        u.push(Point::new(psi.cos(), psi.sin()));
-        let mut vars = Vec::with_capacity(z.len());
+        let unit = |psi: f64| {
+            let (sin, cos) = psi.sin_cos();
+            Point::new(cos, sin)
+        };
+        u.clear();
+        u.push(unit(psi));
+        vars.clear();
         for (q, p) in self.prims.iter().enumerate() {
             psi += match p {
                 Prim::Tumble { .. } => std::f64::consts::PI,
@@ -183,9 +205,8 @@ impl ShapeFit<'_> {
                     a
                 }
             };
-            u.push(Point::new(psi.cos(), psi.sin()));
+            u.push(unit(psi));
         }
-        (u, vars)
     }
 }
 
@@ -198,14 +219,33 @@ impl ShapeFit<'_> {
         // derivatives: dS_k / dz_v = dtheta_v (P1[k + 1] - P1[q] + P0[k + 1] - P0[q + 1]) for
         // the variable v of primitive q <= k (P1: a pivot's end heading; P0: its start heading
         // and a tumble's).
-        let (units, vars) = self.headings(z);
+        let mut scratch = self.scratch.borrow_mut();
+        let Scratch {
+            units,
+            vars,
+            stations,
+            p1,
+            p0,
+            weight,
+            weighted_k,
+            at,
+            suffix_w,
+            suffix_k,
+        } = &mut *scratch;
+        self.headings(z, units, vars);
+        let units = &*units;
+        let vars = &*vars;
         let u = |j: usize| units[j];
         let du = |j: usize| Point::new(-units[j].y, units[j].x);
         let steps = self.prims.len();
         let (mut a, mut b) = (Point::zeros(), Point::zeros());
-        let mut stations = Vec::with_capacity(steps);
-        let mut p1 = vec![[0.0; 4]; steps + 1];
-        let mut p0 = vec![[0.0; 4]; steps + 1];
+        let zero4 = |v: &mut Vec<[f64; 4]>, len: usize| {
+            v.clear();
+            v.resize(len, [0.0; 4]);
+        };
+        stations.clear();
+        zero4(p1, steps + 1);
+        zero4(p0, steps + 1);
         for (j, p) in self.prims.iter().enumerate() {
             let (mut g1, mut g0) = ([0.0; 4], [0.0; 4]);
             match *p {
@@ -258,8 +298,9 @@ impl ShapeFit<'_> {
         // -gap dtheta_v dir . (sa, tb)(K_k - Q_v) to the gradient of every v with q <= k.
         // Per station, the weights w = gap (sa dir, tb dir) and w . K_k are summed; suffix sums
         // over stations then give each variable its share.
-        let mut weight = vec![[0.0; 4]; steps];
-        let mut weighted_k = vec![0.0; steps];
+        zero4(weight, steps);
+        weighted_k.clear();
+        weighted_k.resize(steps, 0.0);
         let mut penalise = |k: usize, gap: f64, dir: Point, sa: f64, tb: f64| {
             cost += 0.5 * gap * gap;
             let w = [
@@ -273,7 +314,8 @@ impl ShapeFit<'_> {
                 weighted_k[k] += w[c] * (p1[k + 1][c] + p0[k + 1][c]);
             }
         };
-        let mut at = vec![Point::zeros(); n];
+        at.clear();
+        at.resize(n, Point::zeros());
         for (k, &(a, b)) in stations.iter().enumerate() {
             for (i, p) in at.iter_mut().enumerate() {
                 *p = room.starts[i] + room.seps[i] * a + room.tumbles[i] * b;
@@ -309,8 +351,9 @@ impl ShapeFit<'_> {
             }
         }
         // Suffix sums over stations k >= q.
-        let mut suffix_w = vec![[0.0; 4]; steps + 1];
-        let mut suffix_k = vec![0.0; steps + 1];
+        zero4(suffix_w, steps + 1);
+        suffix_k.clear();
+        suffix_k.resize(steps + 1, 0.0);
         for k in (0..steps).rev() {
             for c in 0..4 {
                 suffix_w[k][c] = suffix_w[k + 1][c] + weight[k][c];
@@ -721,6 +764,7 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal, nearest: bool) -> Option<Vec
         half: 0.5 * (hi - lo),
         budget: std::cell::Cell::new(MAX_EVALUATIONS),
         last: std::cell::RefCell::new(None),
+        scratch: Default::default(),
     };
     let small = |z: &[f64]| {
         let r = problem().evaluate(z).residual;
@@ -1195,6 +1239,7 @@ mod tests {
             half: 15f64.to_radians(),
             budget: std::cell::Cell::new(usize::MAX),
             last: Default::default(),
+            scratch: Default::default(),
         };
         let z: Vec<f64> = z
             .iter()
@@ -1210,6 +1255,7 @@ mod tests {
             goal: &bare,
             budget: std::cell::Cell::new(usize::MAX),
             last: Default::default(),
+            scratch: Default::default(),
             ..fit
         };
         assert!(
