@@ -325,8 +325,11 @@ const TURN_FREE_CELLS: usize = 1 << 20;
 /// Ratio of successive distances in [`turn_free_apart`] above which the search has stalled.
 const STALLED: f64 = 0.9;
 
-/// Most rounds of one [`turn_free_apart`] whose support is refined to a finer grid.
-const TURN_FREE_REFINES: usize = 6;
+/// Most rounds of one [`turn_free_apart`] whose support is refined to a finer grid. At 6,
+/// given-n3-s18 of the comparison run (`generate --kind given --n 3 --seed 1`) lost a step of
+/// its bound (18.0 -> 17.5 s); 8 keeps it, at +0.6 s on that instance and no measurable cost
+/// on the library or on 72 other generated instances.
+const TURN_FREE_REFINES: usize = 8;
 
 /// Most rounds of [`turn_free_apart`] before it gives up.
 const TURN_FREE_ROUNDS: usize = 24;
