@@ -421,11 +421,18 @@ fn fits_per_step(n: usize) -> usize {
     }
 }
 
+/// The patient pass of [`shorten`] gets this fraction of a pass's fits. Measured on the
+/// library: at 1/4 and 1/8 order_change gets 73 -> 67 steps (at 1/16 68, at 1/40 72), and
+/// l_shaped_corner 34 -> 33 and reverse_w12 40 -> 38 at every share; the library's wall time
+/// +0.4 s at 1/4 against +0.9 s at 1.
+const PATIENT_SHARE: usize = 4;
+
 /// Shorten a plan's schedule with the same (A, B) where a shorter one passes verification and
 /// the coils' limits (turns give way to aiming pivot steps, surplus tumbles and steps go):
 /// first fitting (A, B) alone; where verification refused what that found, again from its
 /// result with the robots' distances and walls in the fit (up to [`compact::MAX_ROOM_WORK`]):
-/// at primitive ends, and where that is refused too, along the primitives.
+/// at primitive ends, and where that is refused too, along the primitives; after that, once
+/// more from its result with fits that do not give up early ([`compact::Room::patient`]).
 fn shorten(
     problem: &Problem,
     plan: &mut Plan,
@@ -449,7 +456,7 @@ fn shorten(
         .iter()
         .map(|r| Instance::rest_limit(problem.workspace, r))
         .collect();
-    let moving = plan
+    let moving: Vec<Point> = plan
         .robots
         .iter()
         .map(|r| {
@@ -470,7 +477,7 @@ fn shorten(
         step_s: 1.0 / rate,
         room: None,
     };
-    let room = |half, along_primitives| compact::Goal {
+    let room = |half, along_primitives, patient| compact::Goal {
         room: Some(compact::Room {
             starts: &starts,
             seps: &seps,
@@ -478,11 +485,17 @@ fn shorten(
             min_distance_mm: problem.limits.min_distance_mm,
             half,
             along_primitives,
+            patient,
         }),
         ..plain.clone()
     };
-    // The limits at primitive ends first (the least they can be), then along the primitives.
-    let rooms = [room(at_rest, false), room(moving, true)];
+    // The limits at primitive ends first (the least they can be), then along the primitives;
+    // after those, along the primitives again with fits that run their whole course.
+    let rooms = [
+        room(at_rest, false, false),
+        room(moving.clone(), true, false),
+    ];
+    let patient = room(moving, true, true);
     let settings = field::FieldSettings::from_limits(&problem.limits);
     let start = plan.start_state();
     let mut accept = |s: &crate::motion::Schedule| {
@@ -513,14 +526,25 @@ fn shorten(
     }
     let n = plan.robots.len();
     let pair_work = plan.schedule.len() * n * n.saturating_sub(1) / 2;
+    let order = compact::Order::DropsFirst;
+    let mut along = false;
     for with_room in &rooms {
         if !refused || pair_work > compact::MAX_ROOM_WORK {
             break;
         }
         let from = best.as_ref().unwrap_or(&plan.schedule);
-        let order = compact::Order::DropsFirst;
         let found = compact::shorten(with_room, from, order, fits, cache, deadline, &mut accept);
         refused = found.refused;
+        along = with_room.room.as_ref().is_some_and(|r| r.along_primitives);
+        if let Some(s) = found.schedule {
+            best = Some(s);
+        }
+    }
+    // From where those stopped, so it only shortens what they found.
+    if along {
+        let from = best.as_ref().unwrap_or(&plan.schedule);
+        let fits = fits / PATIENT_SHARE;
+        let found = compact::shorten(&patient, from, order, fits, cache, deadline, &mut accept);
         if let Some(s) = found.schedule {
             best = Some(s);
         }

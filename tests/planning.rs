@@ -176,20 +176,18 @@ fn hexagon_walks_first_from_starts_nearer_the_wall_than_a_turn_allows() {
 fn order_change_makes_its_fractional_tumble_legs_whole_runs() {
     // Its fixed targets pin B = (7.5, 0) units, which the walls split over three tumble legs of
     // 3.95, 1.70 and 1.85 units: made whole in balance (4, 2, 2 tumbles turned off the line),
-    // each is one run; fractional, each would be two runs and a turn (74 steps).
+    // each is one leg between walks; fractional, each would be two runs and a turn (74 steps).
+    // (The shortening may still aim a leg's last tumble with a turn inside the leg.)
     let r = solve("order_change.toml", "relaxed");
     check_solved(&r, "order_change.toml");
     let steps = &r.plan.as_ref().unwrap().schedule.steps;
-    let runs = steps
-        .iter()
-        .zip(steps.iter().skip(1))
-        .filter(|(a, b)| {
-            !matches!(a.primitive, Primitive::Tumble { .. })
-                && matches!(b.primitive, Primitive::Tumble { .. })
-        })
-        .count()
-        + usize::from(matches!(steps[0].primitive, Primitive::Tumble { .. }));
-    assert!(runs <= 3, "{runs} tumble runs");
+    let pivot = |k: usize| matches!(steps[k].primitive, Primitive::Pivot { .. });
+    let tumble = |k: usize| matches!(steps[k].primitive, Primitive::Tumble { .. });
+    // Legs: groups of tumbles between pivot steps.
+    let legs = (0..steps.len())
+        .filter(|&k| tumble(k) && !(0..k).rev().take_while(|&j| !pivot(j)).any(tumble))
+        .count();
+    assert!(legs <= 3, "{legs} tumble legs");
     assert!(r.steps() < 74, "{} steps", r.steps());
 }
 
@@ -541,6 +539,9 @@ fn robots_passing_each_other_count_their_detour_in_the_bound() {
         let lb = r.lower_bound_s.expect("a proven bound");
         assert!((lb - bound_s).abs() < 1e-9, "{name}: bound {lb} s");
         assert!(r.duration_s() >= lb - 1e-9);
+        // The patient pass of the shortening gets it within 10 % of that (67 steps).
+        let gap = r.gap.expect("a gap");
+        assert!(gap <= 0.10, "{name}: {} steps, gap {gap}", r.steps());
     }
 }
 

@@ -59,6 +59,10 @@ pub struct Room<'a> {
     /// Whether each pair keeps [`Room::pair_distance`] at primitive ends, so that it keeps
     /// `min_distance_mm` along the primitives too (else `min_distance_mm` at the ends only).
     pub along_primitives: bool,
+    /// Whether a fit runs its whole course rather than stopping once it looks unpromising
+    /// (its cost above [`PROMISING_COST`] after [`FIRST_ITERS`]): a robot pushed off its
+    /// distance or a wall starts far from the goal and can still reach it.
+    pub patient: bool,
 }
 
 impl Room<'_> {
@@ -740,6 +744,7 @@ fn fit_key(prims: &[Prim], z0: &[f64], goal: &Goal) -> Vec<u64> {
         key.extend(room.seps.iter().chain(room.tumbles).map(|v| v.to_bits()));
         key.push(room.min_distance_mm.to_bits());
         key.push(room.along_primitives as u64);
+        key.push(room.patient as u64);
     }
     key
 }
@@ -812,7 +817,8 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal, nearest: bool) -> Option<Vec
     } else {
         early
     };
-    if first.state().get_best_cost() > PROMISING_COST && !nearest {
+    let patient = goal.room.as_ref().is_some_and(|r| r.patient);
+    if first.state().get_best_cost() > PROMISING_COST && !nearest && !patient {
         return None;
     }
     let z1 = first.state().get_best_param()?.clone();
@@ -1160,6 +1166,7 @@ mod tests {
                 min_distance_mm: 11.0,
                 half: vec![Point::new(60.0, 60.0); 2],
                 along_primitives: true,
+                patient: false,
             };
             let need = room.pair_distance(0, 1, sweep_max);
             let psi: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
@@ -1222,6 +1229,7 @@ mod tests {
                 tumbles: &tumbles,
                 min_distance_mm: 12.0,
                 along_primitives: true,
+                patient: false,
                 half: vec![
                     Point::new(55.0, 55.0),
                     Point::new(55.0, 55.0),
