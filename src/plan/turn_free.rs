@@ -108,6 +108,77 @@ impl Tables {
     }
 }
 
+impl Tables {
+    /// One step pushed from cell `a` (value `v`): to each cell `a + o` (modulo the grid), for
+    /// offsets `o = +-j`, `j` in `lo..=hi`, the value `v + reach(j) across[2 a + o + n]`, kept
+    /// where it beats the cell's (and `o` in `arg`; of equal values the first, offsets taken
+    /// +j then -j for j up). With offsets narrower than half the grid each cell is met once,
+    /// so the runs of cells are taken whole (which the compiler vectorises).
+    fn push(&self, a: usize, v: f64, dst: &mut [f64], arg: &mut [(i32, bool)]) {
+        let (n, lo, hi) = (dst.len(), self.lo, self.hi);
+        let c = 2 * a + n;
+        if 2 * hi >= n {
+            // Sweeps past 90 degrees: a cell can be met twice, in this order.
+            for j in lo..=hi {
+                let r = self.reach[j];
+                let mut to = |b: usize, w: f64, o: i32| {
+                    let b = b % n;
+                    if w > dst[b] {
+                        dst[b] = w;
+                        arg[b] = (o, false);
+                    }
+                };
+                to(a + j, v + r * self.across[c + j], j as i32);
+                if j > 0 {
+                    to(a + n - j, v + r * self.across[c - j], -(j as i32));
+                }
+            }
+            return;
+        }
+        // A run of offsets j in `js` landing on the cells from `b0` up (forward) or down.
+        let mut run = |js: std::ops::RangeInclusive<usize>, b0: usize, forward: bool| {
+            let (j0, j1) = (*js.start(), *js.end());
+            if j0 > j1 {
+                return;
+            }
+            let len = j1 - j0 + 1;
+            let reach = &self.reach[j0..=j1];
+            if forward {
+                let across = &self.across[c + j0..=c + j1];
+                let (d, g) = (&mut dst[b0..b0 + len], &mut arg[b0..b0 + len]);
+                for k in 0..len {
+                    let w = v + reach[k] * across[k];
+                    if w > d[k] {
+                        d[k] = w;
+                        g[k] = ((j0 + k) as i32, false);
+                    }
+                }
+            } else {
+                // Cells b0 - k for j0 + k: taken from the lowest cell up.
+                let across = &self.across[c - j1..=c - j0];
+                let first = b0 + 1 - len;
+                let (d, g) = (&mut dst[first..=b0], &mut arg[first..=b0]);
+                for k in 0..len {
+                    let j = len - 1 - k;
+                    let w = v + reach[j] * across[k];
+                    if w > d[k] {
+                        d[k] = w;
+                        g[k] = (-((j0 + j) as i32), false);
+                    }
+                }
+            }
+        };
+        // Forward: cells a + j, wrapping once past n - 1.
+        let wrap = n - a;
+        run(lo..=hi.min(wrap - 1), a + lo, true);
+        run(lo.max(wrap)..=hi, (a + lo.max(wrap)) - n, true);
+        // Backward (j > 0): cells a - j, wrapping once below 0.
+        let lo = lo.max(1);
+        run(lo..=hi.min(a), a.wrapping_sub(lo), false);
+        run(lo.max(a + 1)..=hi, a + n - lo.max(a + 1), false);
+    }
+}
+
 /// The most any path can add from each state on: `[step][flag][cell]`, flag 1 once the
 /// tumbles are placed.
 pub(crate) struct ToGo {
@@ -242,20 +313,7 @@ impl TurnFree {
                 let (dst, arg) = (&mut next[flag], &mut back[flag]);
                 for a in (0..n).filter(|&a| value[flag][a] != none) {
                     let v = value[flag][a];
-                    let mut push = |b: usize, w: f64, o: i32| {
-                        let b = if b >= n { b - n } else { b };
-                        if w > dst[b] {
-                            dst[b] = w;
-                            arg[b] = (o, false);
-                        }
-                    };
-                    for j in t.lo..=t.hi {
-                        let r = t.reach[j];
-                        push(a + j, v + r * t.across[2 * a + n + j], j as i32);
-                        if j > 0 {
-                            push(a + n - j, v + r * t.across[2 * a + n - j], -(j as i32));
-                        }
-                    }
+                    t.push(a, v, dst, arg);
                 }
             }
             for i in 0..n {
@@ -348,6 +406,56 @@ mod tests {
     use crate::motion::{PivotEnd, Primitive, TumbleSense};
     use crate::sim::unit_motion;
     use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn pushing_a_state_by_runs_of_cells_matches_pushing_it_cell_by_cell() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        // Narrow sweeps (runs) and sweeps past 90 degrees (cell by cell), on a few grids.
+        for (lo_deg, hi_deg) in [(10.0, 40.0), (0.0, 30.0), (20.0, 120.0), (5.0, 180.0)] {
+            for n in [180, 360, 1080] {
+                let tf = TurnFree {
+                    heading_deg: 0.0,
+                    sweep_min_deg: lo_deg,
+                    sweep_max_deg: hi_deg,
+                    m: 1,
+                    k: 1,
+                    bins: n,
+                };
+                let la = Point::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0));
+                let lb = Point::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0));
+                let t = tf.tables(n, la, lb);
+                let start: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+                let (mut dst, mut arg) = (start.clone(), vec![(0, false); n]);
+                let (mut want, mut want_arg) = (start, vec![(0, false); n]);
+                for _ in 0..5 {
+                    let (a, v) = (rng.gen_range(0..n), rng.gen_range(-0.5..0.5));
+                    t.push(a, v, &mut dst, &mut arg);
+                    // As pushes were made before: offset by offset, +j then -j.
+                    let c = 2 * a + n;
+                    for j in t.lo..=t.hi {
+                        let mut to = |b: usize, w: f64, o: i32| {
+                            let b = b % n;
+                            if w > want[b] {
+                                want[b] = w;
+                                want_arg[b] = (o, false);
+                            }
+                        };
+                        to(a + j, v + t.reach[j] * t.across[c + j], j as i32);
+                        if j > 0 {
+                            to(a + n - j, v + t.reach[j] * t.across[c - j], -(j as i32));
+                        }
+                    }
+                }
+                assert_eq!(arg, want_arg, "sweeps {lo_deg}..{hi_deg}, {n} cells");
+                for (x, y) in dst.iter().zip(&want) {
+                    assert!(
+                        (x - y).abs() <= 1e-15,
+                        "sweeps {lo_deg}..{hi_deg}, {n} cells"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn no_schedule_without_turns_goes_past_the_support_function() {
