@@ -432,7 +432,7 @@ const PATIENT_SHARE: usize = 4;
 /// first fitting (A, B) alone; where verification refused what that found, again from its
 /// result with the robots' distances and walls in the fit (up to [`compact::MAX_ROOM_WORK`]):
 /// at primitive ends, and where that is refused too, along the primitives; after that, once
-/// more from its result with fits that do not give up early ([`compact::Room::patient`]).
+/// more from its result with fits that go on past 30 iterations ([`compact::Room::patient`]).
 fn shorten(
     problem: &Problem,
     plan: &mut Plan,
@@ -490,7 +490,7 @@ fn shorten(
         ..plain.clone()
     };
     // The limits at primitive ends first (the least they can be), then along the primitives;
-    // after those, along the primitives again with fits that run their whole course.
+    // after those, along the primitives again with fits that go on past 30 iterations.
     let rooms = [
         room(at_rest, false, false),
         room(moving.clone(), true, false),

@@ -59,9 +59,10 @@ pub struct Room<'a> {
     /// Whether each pair keeps [`Room::pair_distance`] at primitive ends, so that it keeps
     /// `min_distance_mm` along the primitives too (else `min_distance_mm` at the ends only).
     pub along_primitives: bool,
-    /// Whether a fit runs its whole course rather than stopping once it looks unpromising
-    /// (its cost above [`PROMISING_COST`] after [`FIRST_ITERS`]): a robot pushed off its
-    /// distance or a wall starts far from the goal and can still reach it.
+    /// Whether a fit goes on when its cost is still above `PROMISING_COST` after
+    /// `FIRST_ITERS` iterations (it still gives up when stalled after `EARLY_ITERS`): a fit that
+    /// pushes robots off their distance or a wall starts far from the goal and can still
+    /// reach it.
     pub patient: bool,
 }
 
