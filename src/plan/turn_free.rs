@@ -106,9 +106,7 @@ impl Tables {
             }
         }
     }
-}
 
-impl Tables {
     /// One step pushed from cell `a` (value `v`): to each cell `a + o` (modulo the grid), for
     /// offsets `o = +-j`, `j` in `lo..=hi`, the value `v + reach(j) across[2 a + o + n]`, kept
     /// where it beats the cell's (and `o` in `arg`; of equal values the first, offsets taken
