@@ -48,6 +48,11 @@ pub struct SolverSettings {
     /// Clarabel's KKT solver: `"auto"` (the default: QDLDL for small systems, faer's
     /// supernodal LDL for large ones), `"qdldl"` or `"faer"`.
     pub direct_solve_method: &'static str,
+    /// Before Clarabel, substitute the variables that equalities fix and keep, of the rows
+    /// `a'x <= b` with the same `a`, only the tightest ([`Program::solve_memo`]). The same
+    /// optimum from a smaller program, but Clarabel's path changes, and with it which of
+    /// equally good solutions it returns. Default false.
+    pub presolve: bool,
 }
 
 impl Default for SolverSettings {
@@ -56,6 +61,7 @@ impl Default for SolverSettings {
             max_iter: 200,
             time_limit_s: None,
             direct_solve_method: "auto",
+            presolve: false,
         }
     }
 }
@@ -195,8 +201,17 @@ impl Program {
 
     /// Solve with `settings`, or take the solution `memo` holds for the same program and
     /// settings. Clarabel is deterministic, so the answer is the one a new solve would give;
-    /// a solve stopped by its time limit is not remembered.
+    /// a solve stopped by its time limit is not remembered. With `settings.presolve`, the
+    /// fixed variables are substituted first ([`Program::solve_substituted`]).
     pub fn solve_memo(&self, settings: &SolverSettings, memo: &Memo) -> Solution {
+        if settings.presolve {
+            return self.solve_substituted(settings, memo);
+        }
+        self.recall_or_solve(settings, memo)
+    }
+
+    /// The solution `memo` holds for this program and `settings`, else a new one (remembered).
+    fn recall_or_solve(&self, settings: &SolverSettings, memo: &Memo) -> Solution {
         let key = self.key(settings);
         if let Some(sol) = memo.get(&key) {
             return sol;
@@ -215,6 +230,7 @@ impl Program {
         let mut key = vec![
             self.vars as u64,
             u64::from(settings.max_iter),
+            u64::from(settings.presolve),
             method.len() as u64,
         ];
         key.extend(method.bytes().map(u64::from));
@@ -250,11 +266,12 @@ impl Program {
     /// its own (`a x_j = b`, no other row saying otherwise, no quadratic term) substituted
     /// ([`Program::fixed`]): the program Clarabel sees is smaller, and the solution has them
     /// at their values. The same optimum; the floating-point path differs, so the callers
-    /// are those whose answers are rounded (bounds), not the planners' own solves.
+    /// are those whose answers are rounded (bounds), and the planners' own solves only where
+    /// `settings.presolve` asks for it.
     pub fn solve_substituted(&self, settings: &SolverSettings, memo: &Memo) -> Solution {
         let fixed = self.fixed();
         if fixed.iter().all(Option::is_none) {
-            return self.solve_memo(settings, memo);
+            return self.recall_or_solve(settings, memo);
         }
         let Some((reduced, free)) = self.substituted(&fixed) else {
             return Solution {
@@ -272,7 +289,7 @@ impl Program {
                 detail: "every variable fixed".into(),
             }
         } else {
-            reduced.solve_memo(settings, memo)
+            reduced.recall_or_solve(settings, memo)
         };
         let mut x: Vec<f64> = fixed.iter().map(|v| v.unwrap_or(0.0)).collect();
         for (k, &j) in free.iter().enumerate() {
@@ -405,8 +422,13 @@ impl Program {
         for (e, rhs) in &self.zero {
             push(e, *rhs, 1.0, &mut b);
         }
-        for (e, rhs) in &self.nonneg {
-            push(e, *rhs, 1.0, &mut b);
+        let nonneg: Vec<(&Linear, f64)> = if settings.presolve {
+            tightest_rows(&self.nonneg)
+        } else {
+            self.nonneg.iter().map(|(e, rhs)| (e, *rhs)).collect()
+        };
+        for &(e, rhs) in &nonneg {
+            push(e, rhs, 1.0, &mut b);
         }
         // Second-order cone: s = b - A x must lie in the cone, so s_k = e_k + c_k gives
         // A = -e, b = c.
@@ -419,8 +441,8 @@ impl Program {
         if !self.zero.is_empty() {
             cones.push(SupportedConeT::ZeroConeT(self.zero.len()));
         }
-        if !self.nonneg.is_empty() {
-            cones.push(SupportedConeT::NonnegativeConeT(self.nonneg.len()));
+        if !nonneg.is_empty() {
+            cones.push(SupportedConeT::NonnegativeConeT(nonneg.len()));
         }
         for block in &self.soc {
             cones.push(SupportedConeT::SecondOrderConeT(block.len()));
@@ -480,6 +502,31 @@ impl Program {
     }
 }
 
+/// The rows `expr <= rhs` without those another row of the same expression implies: of the
+/// rows whose expressions have the same terms (the same variables with the same coefficients,
+/// in any order), the one with the least right-hand side, in the order of first appearance.
+/// A swarm's workspace rows repeat this way once given starts are substituted: robots of one
+/// kind differ only in their constants.
+fn tightest_rows(rows: &[(Linear, f64)]) -> Vec<(&Linear, f64)> {
+    let mut out: Vec<(&Linear, f64)> = Vec::with_capacity(rows.len());
+    let mut seen: HashMap<Vec<(usize, u64)>, usize> = HashMap::with_capacity(rows.len());
+    for (expr, rhs) in rows {
+        let mut terms: Vec<(usize, u64)> = expr.iter().map(|&(j, c)| (j, c.to_bits())).collect();
+        terms.sort_unstable();
+        match seen.entry(terms) {
+            std::collections::hash_map::Entry::Occupied(at) => {
+                let kept = &mut out[*at.get()].1;
+                *kept = kept.min(*rhs);
+            }
+            std::collections::hash_map::Entry::Vacant(slot) => {
+                slot.insert(out.len());
+                out.push((expr, *rhs));
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -499,6 +546,47 @@ mod tests {
         assert_eq!(sol.status, SolveStatus::Solved);
         // Distance from (3, 4) to the line x + y = 1 is 6 / sqrt(2).
         assert!((sol.objective - 6.0 / 2f64.sqrt()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_presolved_program_keeps_the_tightest_of_equal_rows_and_the_optimum() {
+        // Of the rows x + 2 y <= 4, 2 y + x <= 3 (the same terms in another order) and
+        // x + 2 y <= 5 only the second binds, and 2 x + 4 y <= 7 is not the same expression.
+        let rows: Vec<(Linear, f64)> = vec![
+            (vec![(0, 1.0), (1, 2.0)], 4.0),
+            (vec![(1, 2.0), (0, 1.0)], 3.0),
+            (vec![(0, 2.0), (1, 4.0)], 7.0),
+            (vec![(0, 1.0), (1, 2.0)], 5.0),
+        ];
+        let kept = tightest_rows(&rows);
+        assert_eq!(kept.len(), 2);
+        assert_eq!(kept[0].0, &rows[0].0);
+        assert!((kept[0].1 - 3.0).abs() < 1e-12);
+        assert!((kept[1].1 - 7.0).abs() < 1e-12);
+        // maximise x + y (x, y >= 0) under those rows and y = 0.25 fixed: x = 2.5.
+        let mut prog = Program::new();
+        let v = prog.add_vars(2);
+        prog.cost(v, -1.0);
+        prog.cost(v + 1, -1.0);
+        for (expr, rhs) in rows {
+            prog.le(expr, rhs);
+        }
+        prog.ge(vec![(v, 1.0)], 0.0);
+        prog.eq(vec![(v + 1, 1.0)], 0.25);
+        let memo = Memo::default();
+        let presolve = SolverSettings {
+            presolve: true,
+            ..SolverSettings::default()
+        };
+        for settings in [SolverSettings::default(), presolve] {
+            let sol = prog.solve_memo(&settings, &memo);
+            assert_eq!(sol.status, SolveStatus::Solved);
+            assert!((sol.x[0] - 2.5).abs() < 1e-6, "{:?}", sol.x);
+            assert!((sol.x[1] - 0.25).abs() < 1e-9, "{:?}", sol.x);
+            assert!((sol.objective + 2.75).abs() < 1e-6, "{}", sol.objective);
+        }
+        // Each way is remembered apart.
+        assert_eq!(memo.len(), 2);
     }
 
     #[test]

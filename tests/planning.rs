@@ -727,3 +727,47 @@ fn planners_sharing_a_problems_solutions_answer_as_they_would_alone() {
     assert_eq!(after.optimal, alone.optimal);
     assert_eq!(after.notes, alone.notes);
 }
+
+#[test]
+fn presolved_programs_of_a_large_swarm_keep_their_optima() {
+    // Above PRESOLVE_ABOVE robots the conic programs are presolved (given starts substituted,
+    // of equal workspace rows the tightest kept): the least error and the least time of a
+    // choice are those of the programs as built, and the plan verifies.
+    use magswarm::generate::{generate, InstanceKind};
+    use magswarm::plan::continuous;
+    use magswarm::plan::instance::{Instance, PRESOLVE_ABOVE};
+    use magswarm::plan::Planner;
+    for kind in [InstanceKind::Given, InstanceKind::Designed] {
+        let problem = generate(kind, 30, 1).unwrap();
+        let presolved = Instance::new(&problem);
+        assert!(presolved.presolve && presolved.n() > PRESOLVE_ABOVE);
+        let plain = Instance {
+            presolve: false,
+            memo: Default::default(),
+            ..presolved.clone()
+        };
+        let choice = plan::relaxed::Relaxed::default()
+            .plan(&presolved)
+            .unwrap()
+            .choice;
+        // The error stage weighs time by 1e-6 to pick among equally good poses, so its error
+        // is least within about that.
+        let (e1, s1) = continuous::min_error(&presolved, &choice).unwrap();
+        let (e0, s0) = continuous::min_error(&plain, &choice).unwrap();
+        assert!((e1 - e0).abs() <= 1e-5 * (1.0 + e0), "{kind}: {e1} vs {e0}");
+        let t1 = continuous::min_time(&presolved, &choice, e1, s1).unwrap();
+        let t0 = continuous::min_time(&plain, &choice, e0, s0).unwrap();
+        let (t1, t0) = (t1.time_steps, t0.time_steps);
+        assert!((t1 - t0).abs() <= 1e-5 * (1.0 + t0), "{kind}: {t1} vs {t0}");
+        let report = pipeline::solve(&problem, &plan::relaxed::Relaxed::default());
+        let expected = match kind {
+            InstanceKind::Designed => Status::Solved,
+            _ => Status::Approximate,
+        };
+        assert_eq!(report.status, expected, "{kind}: {:?}", report.reason);
+        if report.status == Status::Approximate {
+            let (rms, bound) = (report.objective.unwrap(), report.error_bound_mm.unwrap());
+            assert!(rms <= bound * (1.0 + 1e-5), "{kind}: {rms} vs {bound}");
+        }
+    }
+}

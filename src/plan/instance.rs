@@ -8,6 +8,17 @@ use crate::problem::{
 use crate::robot::Robot;
 use crate::sim::heading_vector;
 
+/// Largest swarm whose conic programs go to Clarabel as they are built; larger ones are
+/// presolved ([`crate::solver::SolverSettings::presolve`]): given starts substituted, and of
+/// each kind's workspace rows only the tightest kept, so those rows grow with the kinds, not
+/// the robots. At 100 given-start robots a whole-step variant's program has 419 variables,
+/// 408 equalities and 2,007 inequalities without, 210, 201 and 23 with it. Smaller swarms save less (10-20 % of planning
+/// time at 2 to 20 robots), and the greedy whole-step search turns Clarabel's other choice
+/// among equally good solutions into other plans, better and worse: on the maneuver library
+/// two plans longer and one failing verification, on six given-start swarms of 20 robots two
+/// plans shorter and two longer. They keep the solves their results were made with.
+pub const PRESOLVE_ABOVE: usize = 20;
+
 /// What the planners work on. Final target of the robot taking vertex k:
 /// `c + M(m) v_k`, with `c` the pattern's final centre and `M(m)` the similarity
 /// `[[m_x, -m_y], [m_y, m_x]]` (scale |m|, rotation angle(m)).
@@ -44,6 +55,9 @@ pub struct Instance {
     pub deadline: Option<std::time::Instant>,
     /// The run's solved programs, shared by its clones ([`Instance::solve`]).
     pub memo: std::sync::Arc<crate::solver::Memo>,
+    /// Whether its conic programs are presolved (`SolverSettings::presolve`). Set for swarms
+    /// of more than [`PRESOLVE_ABOVE`] robots.
+    pub presolve: bool,
 }
 
 fn clip(range: Interval, half: f64) -> Interval {
@@ -71,9 +85,10 @@ impl Instance {
             .is_some_and(|d| std::time::Instant::now() >= d)
     }
 
-    /// Solver settings within what is left of the budget.
+    /// Solver settings within what is left of the budget, presolved as `presolve` says.
     pub fn solver_settings(&self) -> crate::solver::SolverSettings {
         crate::solver::SolverSettings {
+            presolve: self.presolve,
             time_limit_s: self.deadline.map(|d| {
                 d.saturating_duration_since(std::time::Instant::now())
                     .as_secs_f64()
@@ -151,6 +166,7 @@ impl Instance {
             extra_split_tumbles: 0,
             deadline: None,
             memo: Default::default(),
+            presolve: problem.slots.len() > PRESOLVE_ABOVE,
         }
     }
 
