@@ -486,39 +486,54 @@ pub fn verify(
         req.obstacles.iter().map(|o| o.polygon.bounds()).collect();
     let mut cells = Cells::default();
     let mut distance_noted = false;
+    // Steps that move no robot relative to another: turns, and tumbles where every robot has
+    // the same tumble length. Their pairs' distances are those of the step's start, which
+    // the previous sample checked.
+    let one_tumble_length = robots
+        .windows(2)
+        .all(|w| w[0].tumble_length == w[1].tumble_length);
+    let rigid: Vec<bool> = (schedule.steps.iter())
+        .map(|step| match step.primitive {
+            Primitive::Turn { .. } => true,
+            Primitive::Tumble { .. } => one_tumble_length,
+            Primitive::Pivot { .. } => false,
+        })
+        .collect();
     Simulator::new(robots).for_each_sample(start, schedule, SAMPLES_PER_STEP, |sample| {
         let pos = &sample.positions;
-        // Pairs closer than the smallest distance so far, or than the minimum until a
-        // violation of it is noted.
-        let mut window = if distance_noted {
-            min_pair
-        } else {
-            min_pair.max(r)
-        };
-        // Before any pair is seen, the distance of any pair bounds the least from above.
-        if window.is_infinite() {
-            window = some_close_pair(pos).max(r);
-        }
-        close_pairs(pos, &mut cells, window, |i, j, d| {
-            min_pair = min_pair.min(d);
-            if d < r - 1e-9 && !distance_noted {
-                note(
-                    &mut violations,
-                    Violation::Distance {
-                        robots: (robots[i].name.clone(), robots[j].name.clone()),
-                        distance_mm: d,
-                        minimum_mm: r,
-                        t_s: sample.t_s,
-                    },
-                );
-                distance_noted = true;
-            }
-            if distance_noted {
+        if !sample.step.is_some_and(|k| rigid[k]) {
+            // Pairs closer than the smallest distance so far, or than the minimum until a
+            // violation of it is noted.
+            let mut window = if distance_noted {
                 min_pair
             } else {
                 min_pair.max(r)
+            };
+            // Before any pair is seen, the distance of any pair bounds the least from above.
+            if window.is_infinite() {
+                window = some_close_pair(pos).max(r);
             }
-        });
+            close_pairs(pos, &mut cells, window, |i, j, d| {
+                min_pair = min_pair.min(d);
+                if d < r - 1e-9 && !distance_noted {
+                    note(
+                        &mut violations,
+                        Violation::Distance {
+                            robots: (robots[i].name.clone(), robots[j].name.clone()),
+                            distance_mm: d,
+                            minimum_mm: r,
+                            t_s: sample.t_s,
+                        },
+                    );
+                    distance_noted = true;
+                }
+                if distance_noted {
+                    min_pair
+                } else {
+                    min_pair.max(r)
+                }
+            });
+        }
         for (i, &p) in pos.iter().enumerate() {
             let fp = robots[i].footprint;
             let body = rectangle(p, fp.length, fp.width, sample.heading_deg);
@@ -616,6 +631,87 @@ pub fn verify(
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn the_least_distance_is_that_of_every_sample_though_rigid_steps_skip_the_pairs() {
+        use crate::motion::{PivotEnd, TumbleSense};
+        use crate::robot::Footprint;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let footprint = Footprint {
+            length: 2.0,
+            width: 1.0,
+        };
+        for case in 0..60 {
+            let n = rng.gen_range(2..12);
+            // One tumble length for all (tumbles skip the pairs) or one per robot.
+            let same = case % 2 == 0;
+            let robots: Vec<Robot> = (0..n)
+                .map(|i| {
+                    let s = [3.0, 5.0, 7.0, 9.0][rng.gen_range(0..4)];
+                    let t = if same { 4.0 } else { rng.gen_range(2.0..10.0) };
+                    Robot::new(format!("r{i}"), s, t, footprint)
+                })
+                .collect();
+            let start = SwarmState {
+                positions: (0..n)
+                    .map(|_| Point::new(rng.gen_range(-30.0..30.0), rng.gen_range(-30.0..30.0)))
+                    .collect(),
+                heading_deg: rng.gen_range(0.0..360.0),
+            };
+            let mut schedule = Schedule::new();
+            for _ in 0..rng.gen_range(1..12) {
+                let primitive = match rng.gen_range(0..3) {
+                    0 => Primitive::pivot(
+                        [PivotEnd::S, PivotEnd::N][rng.gen_range(0..2)],
+                        rng.gen_range(-40.0..40.0),
+                    ),
+                    1 => Primitive::Tumble {
+                        sense: [TumbleSense::Forward, TumbleSense::Backward][rng.gen_range(0..2)],
+                    },
+                    _ => Primitive::Turn {
+                        angle_deg: rng.gen_range(-90.0..90.0),
+                    },
+                };
+                schedule.push(primitive, 0.5);
+            }
+            let limits = Limits {
+                min_distance_mm: 6.0,
+                sweep_min_deg: 0.0,
+                ..Limits::default()
+            };
+            let req = Requirements {
+                workspace: Workspace::default(),
+                obstacles: &[],
+                limits,
+                error_tolerance_mm: f64::INFINITY,
+                start_region: None,
+                formation_centre: None,
+            };
+            let (v, _) = verify(&robots, &start, &start.positions, &schedule, &req).unwrap();
+            let trajectory = Simulator::new(&robots)
+                .simulate(&start, &schedule, SAMPLES_PER_STEP)
+                .unwrap();
+            let mut least = f64::INFINITY;
+            for sample in &trajectory.samples {
+                let pos = &sample.positions;
+                for i in 0..n {
+                    for j in i + 1..n {
+                        least = least.min((pos[i] - pos[j]).norm());
+                    }
+                }
+            }
+            let close = (v.violations.iter()).any(|w| w.kind() == ViolationKind::Distance);
+            assert_eq!(close, least < 6.0 - 1e-9, "case {case}: {least}");
+            // Past a violation verification keeps the least distance only as far as it looks.
+            if !close {
+                assert!(
+                    (v.min_pair_distance_mm - least).abs() <= 1e-9,
+                    "case {case}: {} against {least}",
+                    v.min_pair_distance_mm
+                );
+            }
+        }
+    }
 
     #[test]
     fn the_grid_finds_every_pair_within_the_window_as_comparing_all_would() {
