@@ -499,8 +499,7 @@ fn shorten(
     let settings = field::FieldSettings::from_limits(&problem.limits);
     let start = plan.start_state();
     let mut accept = |s: &crate::motion::Schedule| {
-        let passed = verify::verify(&plan.robots, &start, &plan.targets, s, req)
-            .is_ok_and(|(v, _)| v.passed());
+        let passed = verify::passes(&plan.robots, &start, &plan.targets, s, req);
         passed && field::coil_schedule(s, plan.heading_deg, &settings, &problem.coils).is_ok()
     };
     let fits = fits_per_step(plan.robots.len()) * plan.schedule.len();

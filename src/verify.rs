@@ -400,6 +400,43 @@ pub fn verify(
     schedule: &Schedule,
     req: &Requirements,
 ) -> Result<(Verification, Trajectory), SimError> {
+    check(robots, start, targets, schedule, req, false)
+}
+
+/// Whether [`verify`] passes `schedule`: the same checks, stopped at the first violation,
+/// without keeping a trajectory (for searches that only need the verdict).
+pub fn passes(
+    robots: &[Robot],
+    start: &SwarmState,
+    targets: &[Point],
+    schedule: &Schedule,
+    req: &Requirements,
+) -> bool {
+    check(robots, start, targets, schedule, req, true).is_ok_and(|(v, _)| v.passed())
+}
+
+/// Why sampling stopped early: the simulator's error, or (with `first_only`) a violation.
+enum Stop {
+    Sim(SimError),
+    Violated,
+}
+
+impl From<SimError> for Stop {
+    fn from(e: SimError) -> Self {
+        Stop::Sim(e)
+    }
+}
+
+/// [`verify`]; with `first_only`, it stops at the first violation, keeps no samples, and its
+/// verification holds only that violation and the figures up to it.
+fn check(
+    robots: &[Robot],
+    start: &SwarmState,
+    targets: &[Point],
+    schedule: &Schedule,
+    req: &Requirements,
+    first_only: bool,
+) -> Result<(Verification, Trajectory), SimError> {
     let mut violations: Vec<Violation> = Vec::new();
     // The first violation of each kind.
     fn note(violations: &mut Vec<Violation>, v: Violation) {
@@ -499,7 +536,11 @@ pub fn verify(
             Primitive::Pivot { .. } => false,
         })
         .collect();
-    Simulator::new(robots).for_each_sample(start, schedule, SAMPLES_PER_STEP, |sample| {
+    let sim = Simulator::new(robots);
+    let sampled = sim.for_each_sample(start, schedule, SAMPLES_PER_STEP, |sample| {
+        if first_only && !violations.is_empty() {
+            return Err(Stop::Violated);
+        }
         let pos = &sample.positions;
         if !sample.step.is_some_and(|k| rigid[k]) {
             // Pairs closer than the smallest distance so far, or than the minimum until a
@@ -585,15 +626,21 @@ pub fn verify(
                 k
             }
         };
-        if keep {
+        if keep && !first_only {
             kept.push(sample.clone());
         }
-        Ok::<(), SimError>(())
-    })?;
+        Ok(())
+    });
+    match sampled {
+        Ok(()) | Err(Stop::Violated) => {}
+        Err(Stop::Sim(e)) => return Err(e),
+    }
     // Every step's last sample is kept (the stride divides SAMPLES_PER_STEP).
-    let end = kept.last().expect("the start sample is kept").clone();
-    let errors: Vec<f64> = end
-        .positions
+    let finals = match kept.last() {
+        Some(end) if !first_only => end.positions.clone(),
+        _ => sim.run(start, schedule)?.positions,
+    };
+    let errors: Vec<f64> = finals
         .iter()
         .zip(targets)
         .map(|(p, q)| (p - q).norm())
@@ -615,7 +662,7 @@ pub fn verify(
     }
     Ok((
         Verification {
-            finals: end.positions.clone(),
+            finals,
             errors,
             max_error_mm,
             min_pair_distance_mm: min_pair,
@@ -633,7 +680,8 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     #[test]
-    fn the_least_distance_is_that_of_every_sample_though_rigid_steps_skip_the_pairs() {
+    fn the_least_distance_is_that_of_every_sample_though_rigid_steps_skip_the_pairs_and_the_verdict_alone_agrees(
+    ) {
         use crate::motion::{PivotEnd, TumbleSense};
         use crate::robot::Footprint;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
@@ -679,15 +727,22 @@ mod tests {
                 sweep_min_deg: 0.0,
                 ..Limits::default()
             };
-            let req = Requirements {
+            let within = |error_tolerance_mm| Requirements {
                 workspace: Workspace::default(),
                 obstacles: &[],
                 limits,
-                error_tolerance_mm: f64::INFINITY,
+                error_tolerance_mm,
                 start_region: None,
                 formation_centre: None,
             };
+            let req = within(f64::INFINITY);
             let (v, _) = verify(&robots, &start, &start.positions, &schedule, &req).unwrap();
+            // The verdict alone is the same, with the targets checked or not.
+            for req in [req, within(1e-6)] {
+                let (full, _) = verify(&robots, &start, &start.positions, &schedule, &req).unwrap();
+                let verdict = passes(&robots, &start, &start.positions, &schedule, &req);
+                assert_eq!(verdict, full.passed(), "case {case}: {:?}", full.violations);
+            }
             let trajectory = Simulator::new(&robots)
                 .simulate(&start, &schedule, SAMPLES_PER_STEP)
                 .unwrap();

@@ -485,9 +485,7 @@ fn refit_rest(
         start_region: None,
         formation_centre: None,
     };
-    let (v, _) =
-        crate::verify::verify(&plan.robots, &start, &plan.targets, &schedule, &req).ok()?;
-    v.passed().then_some(schedule)
+    crate::verify::passes(&plan.robots, &start, &plan.targets, &schedule, &req).then_some(schedule)
 }
 
 /// `limits` for going on from `measured` positions of `robots`: slip may have brought robots
