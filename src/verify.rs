@@ -1,8 +1,7 @@
 //! Verification by simulation: a plan is solved only if its simulated trajectory reaches the
 //! targets and keeps every limit at every sample.
 
-use crate::geometry::Point;
-use crate::geometry::{point_segment_distance, rectangle};
+use crate::geometry::{close_pairs, point_segment_distance, rectangle, Cells, Point};
 use crate::motion::{Primitive, Schedule};
 use crate::problem::{Limits, Obstacle, Workspace};
 use crate::robot::Robot;
@@ -280,114 +279,6 @@ fn some_close_pair(pos: &[Point]) -> f64 {
         .filter(|w| w[0].0 == w[1].0)
         .map(|w| (pos[w[0].1] - pos[w[1].1]).norm())
         .fold(f64::INFINITY, f64::min)
-}
-
-/// Buffers of [`close_pairs`], kept from one sample to the next.
-#[derive(Default)]
-struct Cells {
-    /// Where each cell's robots start in `members` (one more entry than cells).
-    first: Vec<usize>,
-    /// Robots by cell, in index order within a cell.
-    members: Vec<usize>,
-    /// Each robot's cell.
-    cell_of: Vec<usize>,
-    /// Where the next robot of each cell goes while `members` is filled.
-    next: Vec<usize>,
-}
-
-/// Pairs of robots closer than `window`, found on a grid of cells at least `window` wide (a
-/// pair that close lies in one cell or in two neighbouring ones): calls `close(i, j, d)` for
-/// each such pair, `window` shrinking to what it returns. At most about a cell per robot.
-fn close_pairs(
-    pos: &[Point],
-    cells: &mut Cells,
-    mut window: f64,
-    mut close: impl FnMut(usize, usize, f64) -> f64,
-) {
-    let n = pos.len();
-    let (lo, hi) = crate::geometry::bounding_box(pos);
-    let span = hi - lo;
-    // Cells per axis: `window` wide, fewer where that would make more than one per robot; one
-    // cell where the positions are not finite.
-    let most = n + 16;
-    let mut width = window.max(1e-9);
-    let count = |w: f64, s: f64| (s / w).floor() + 1.0;
-    if !(span.x.is_finite() && span.y.is_finite()) {
-        width = f64::INFINITY;
-    } else {
-        while count(width, span.x) * count(width, span.y) > most as f64 {
-            width *= 2.0;
-        }
-    }
-    let (nx, ny) = if width.is_finite() {
-        (count(width, span.x) as usize, count(width, span.y) as usize)
-    } else {
-        (1, 1)
-    };
-    let cell = |p: Point| -> usize {
-        if nx * ny == 1 {
-            return 0;
-        }
-        let cx = (((p.x - lo.x) / width) as usize).min(nx - 1);
-        let cy = (((p.y - lo.y) / width) as usize).min(ny - 1);
-        cy * nx + cx
-    };
-    // Robots by cell (a counting sort, so index order within each cell).
-    cells.first.clear();
-    cells.first.resize(nx * ny + 1, 0);
-    cells.cell_of.clear();
-    cells.cell_of.extend(pos.iter().map(|&p| cell(p)));
-    for &c in &cells.cell_of {
-        cells.first[c + 1] += 1;
-    }
-    for c in 0..nx * ny {
-        cells.first[c + 1] += cells.first[c];
-    }
-    cells.members.clear();
-    cells.members.resize(n, 0);
-    cells.next.clear();
-    cells.next.extend_from_slice(&cells.first[..nx * ny]);
-    for (i, &c) in cells.cell_of.iter().enumerate() {
-        cells.members[cells.next[c]] = i;
-        cells.next[c] += 1;
-    }
-    let Cells { first, members, .. } = &*cells;
-    let in_cell = |c: usize| &members[first[c]..first[c + 1]];
-    for cy in 0..ny {
-        for cx in 0..nx {
-            let here = in_cell(cy * nx + cx);
-            if here.is_empty() {
-                continue;
-            }
-            // This cell's own pairs, then those with the neighbours after it (right, and the
-            // row above from left to right): each neighbouring pair of cells once.
-            let after = [(1, 0), (-1, 1), (0, 1), (1, 1)].into_iter().filter_map(
-                |(dx, dy): (isize, isize)| {
-                    let (x, y) = (cx as isize + dx, cy as isize + dy);
-                    (x >= 0 && (x as usize) < nx && (y as usize) < ny)
-                        .then(|| y as usize * nx + x as usize)
-                },
-            );
-            for (k, &i) in here.iter().enumerate() {
-                for &j in &here[k + 1..] {
-                    let d = (pos[i] - pos[j]).norm();
-                    if d <= window {
-                        window = close(i.min(j), i.max(j), d);
-                    }
-                }
-            }
-            for other in after {
-                for &i in here {
-                    for &j in in_cell(other) {
-                        let d = (pos[i] - pos[j]).norm();
-                        if d <= window {
-                            window = close(i.min(j), i.max(j), d);
-                        }
-                    }
-                }
-            }
-        }
-    }
 }
 
 /// Simulate `schedule` from `start` and check it against `req`: every one of
@@ -763,55 +654,6 @@ mod tests {
                     (v.min_pair_distance_mm - least).abs() <= 1e-9,
                     "case {case}: {} against {least}",
                     v.min_pair_distance_mm
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn the_grid_finds_every_pair_within_the_window_as_comparing_all_would() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let mut cells = Cells::default();
-        for case in 0..200 {
-            let n = rng.gen_range(0..60);
-            let spread = [1.0, 30.0, 500.0][case % 3];
-            let mut pos: Vec<Point> = (0..n)
-                .map(|_| Point::new(rng.gen_range(-spread..spread), rng.gen_range(0.0..spread)))
-                .collect();
-            // Some on one line, some on one spot.
-            if case % 5 == 0 && n > 2 {
-                pos[1] = pos[0];
-                pos[2].y = pos[0].y;
-            }
-            let window = [0.0, 3.0, 11.0, f64::INFINITY][case % 4];
-            let mut found = Vec::new();
-            close_pairs(&pos, &mut cells, window, |i, j, d| {
-                found.push((i, j, d));
-                window
-            });
-            found.sort_by_key(|&(i, j, _)| (i, j));
-            let mut all = Vec::new();
-            for i in 0..n {
-                for j in i + 1..n {
-                    let d = (pos[i] - pos[j]).norm();
-                    if d <= window {
-                        all.push((i, j, d));
-                    }
-                }
-            }
-            let pairs =
-                |v: &[(usize, usize, f64)]| v.iter().map(|&(i, j, _)| (i, j)).collect::<Vec<_>>();
-            assert_eq!(
-                pairs(&found),
-                pairs(&all),
-                "case {case}: n = {n}, window {window}"
-            );
-            for (a, b) in found.iter().zip(&all) {
-                assert!(
-                    (a.2 - b.2).abs() <= 1e-12,
-                    "case {case}: {} against {}",
-                    a.2,
-                    b.2
                 );
             }
         }

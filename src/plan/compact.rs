@@ -100,6 +100,14 @@ impl Room<'_> {
 /// Room (mm) the fit keeps beyond each distance and wall limit.
 const ROOM_SLACK_MM: f64 = 1e-3;
 
+/// Smallest swarm whose fits look for close pairs on a grid rather than among every pair.
+const GRID_FROM: usize = 16;
+
+/// How far a grid looks for the pairs closer than `need` (with their slack), rounding aside.
+fn reach_of(need: &[f64]) -> f64 {
+    need.iter().fold(0.0, |m: f64, &d| m.max(d)) * (1.0 + 1e-9) + 2.0 * ROOM_SLACK_MM
+}
+
 /// Residual (unit robot) below which a shape reaches (A*, B*): 1e-10 moves a 10 mm robot by
 /// 1e-9 mm.
 const RESIDUAL: f64 = 1e-10;
@@ -136,6 +144,10 @@ struct ShapeFit<'a> {
     goal: &'a Goal<'a>,
     /// The room's [`Room::pair_distances`] (empty without a room).
     need: &'a [f64],
+    /// Beyond every pair's `need` and slack: how far [`ShapeFit::evaluate`]'s grid looks.
+    reach: f64,
+    /// Whether the pairs to penalise are looked for on a grid (else among every pair).
+    grid: bool,
     mid: f64,
     half: f64,
     /// Evaluations left: a line search that stalls on rounding (or meets a non-finite
@@ -160,6 +172,9 @@ struct Scratch {
     at: Vec<Point>,
     suffix_w: Vec<[f64; 4]>,
     suffix_k: Vec<f64>,
+    /// The grid's buffers, and the pairs it finds at a station, by (i, j).
+    cells: crate::geometry::Cells,
+    close: Vec<(usize, usize)>,
 }
 
 /// Most cost and gradient evaluations of one fit.
@@ -236,6 +251,8 @@ impl ShapeFit<'_> {
             at,
             suffix_w,
             suffix_k,
+            cells,
+            close,
         } = &mut *scratch;
         self.headings(z, units, vars);
         let units = &*units;
@@ -321,10 +338,22 @@ impl ShapeFit<'_> {
         };
         at.clear();
         at.resize(n, Point::zeros());
+        // On a grid, only the pairs it finds within the farthest distance any pair needs;
+        // taken in the same order, so the sums are those of every pair.
+        let grid = self.grid;
         for (k, &(a, b)) in stations.iter().enumerate() {
             for (i, p) in at.iter_mut().enumerate() {
                 *p = room.starts[i] + room.seps[i] * a + room.tumbles[i] * b;
             }
+            if grid {
+                close.clear();
+                crate::geometry::close_pairs(at, cells, self.reach, |i, j, _| {
+                    close.push((i, j));
+                    self.reach
+                });
+                close.sort_unstable();
+            }
+            let mut found = close.iter().peekable();
             for i in 0..n {
                 let p = at[i];
                 for (axis, dir) in [(0, Point::new(1.0, 0.0)), (1, Point::new(0.0, 1.0))] {
@@ -335,7 +364,16 @@ impl ShapeFit<'_> {
                         penalise(k, x.abs() - h, -sign * dir, room.seps[i], room.tumbles[i]);
                     }
                 }
-                for (j, &q) in at.iter().enumerate().skip(i + 1) {
+                let mut all = i + 1..n;
+                let others = std::iter::from_fn(|| {
+                    if grid {
+                        found.next_if(|&&(first, _)| first == i).map(|&(_, j)| j)
+                    } else {
+                        all.next()
+                    }
+                });
+                for j in others {
+                    let q = at[j];
                     let (ds, dt) = (
                         room.seps[i] - room.seps[j],
                         room.tumbles[i] - room.tumbles[j],
@@ -766,6 +804,11 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal, nearest: bool) -> Option<Vec
         prims,
         goal,
         need: &need,
+        reach: reach_of(&need),
+        grid: goal
+            .room
+            .as_ref()
+            .is_some_and(|r| r.starts.len() >= GRID_FROM),
         mid: 0.5 * (lo + hi),
         half: 0.5 * (hi - lo),
         budget: std::cell::Cell::new(MAX_EVALUATIONS),
@@ -1198,6 +1241,96 @@ mod tests {
         assert!(pivots > 1000 && tumbles_checked > 1000);
     }
 
+    /// A goal whose room keeps the robots 12 mm apart and within `half` of the centre.
+    fn goal_with_room<'a>(
+        starts: &'a [Point],
+        seps: &'a [f64],
+        tumbles: &'a [f64],
+        half: Vec<Point>,
+    ) -> Goal<'a> {
+        Goal {
+            a: Point::new(1.0, 2.0),
+            b: Point::new(0.5, -0.5),
+            heading_deg: 10.0,
+            sweep_min_deg: 10.0,
+            sweep_max_deg: 40.0,
+            step_s: 0.5,
+            room: Some(Room {
+                starts,
+                seps,
+                tumbles,
+                min_distance_mm: 12.0,
+                along_primitives: true,
+                patient: false,
+                half,
+            }),
+        }
+    }
+
+    /// The fit of `prims` to `goal` (sweeps 10 to 40 degrees), its pairs on a grid or not.
+    fn fit_of<'a>(
+        prims: &'a [Prim],
+        goal: &'a Goal<'a>,
+        need: &'a [f64],
+        grid: bool,
+    ) -> ShapeFit<'a> {
+        ShapeFit {
+            prims,
+            goal,
+            need,
+            reach: reach_of(need),
+            grid,
+            mid: 25f64.to_radians(),
+            half: 15f64.to_radians(),
+            budget: std::cell::Cell::new(usize::MAX),
+            last: Default::default(),
+            scratch: Default::default(),
+        }
+    }
+
+    #[test]
+    fn a_swarm_s_fit_on_a_grid_sums_the_penalties_of_every_pair() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut s = Schedule::new();
+        s.push_walk(PivotEnd::S, 25.0, 4, 0.5);
+        s.push(
+            Primitive::Tumble {
+                sense: TumbleSense::Forward,
+            },
+            0.5,
+        );
+        s.push(Primitive::Turn { angle_deg: -40.0 }, 0.5);
+        s.push_walk(PivotEnd::N, -30.0, 3, 0.5);
+        for n in [GRID_FROM, 40] {
+            // Crowded: many pairs closer than they need, and some robots past the walls.
+            let starts: Vec<Point> = (0..n)
+                .map(|_| Point::new(rng.gen_range(-50.0..50.0), rng.gen_range(-50.0..50.0)))
+                .collect();
+            let seps: Vec<f64> = (0..n)
+                .map(|_| [3.0, 5.0, 7.0, 9.0][rng.gen_range(0..4)])
+                .collect();
+            let tumbles: Vec<f64> = (0..n).map(|_| rng.gen_range(8.0..10.0)).collect();
+            let half = vec![Point::new(50.0, 50.0); n];
+            let goal = goal_with_room(&starts, &seps, &tumbles, half);
+            let (prims, z) = from_schedule(&s, &goal);
+            let need = goal.room.as_ref().unwrap().pair_distances(40.0);
+            let fit = |grid| fit_of(&prims, &goal, &need, grid);
+            let (on_grid, every) = (fit(true).evaluate(&z), fit(false).evaluate(&z));
+            assert!(every.cost > 1.0, "{n}: the penalties are active");
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + b.abs());
+            assert!(
+                close(on_grid.cost, every.cost),
+                "{n}: {} vs {}",
+                on_grid.cost,
+                every.cost
+            );
+            for (g, e) in on_grid.grad.iter().zip(&every.grad) {
+                assert!(close(*g, *e), "{n}: {g} vs {e}");
+            }
+        }
+    }
+
     #[test]
     fn the_gradient_matches_finite_differences_with_robots_to_keep_apart() {
         let mut s = Schedule::new();
@@ -1216,40 +1349,16 @@ mod tests {
             Point::new(50.0, 0.0),
         ];
         let (seps, tumbles) = ([3.0, 9.0, 5.0], [10.0, 10.0, 8.0]);
-        let goal = Goal {
-            a: Point::new(1.0, 2.0),
-            b: Point::new(0.5, -0.5),
-            heading_deg: 10.0,
-            sweep_min_deg: 10.0,
-            sweep_max_deg: 40.0,
-            step_s: 0.5,
-            // Close pairs and a wall near the third robot: penalties are active.
-            room: Some(Room {
-                starts: &starts,
-                seps: &seps,
-                tumbles: &tumbles,
-                min_distance_mm: 12.0,
-                along_primitives: true,
-                patient: false,
-                half: vec![
-                    Point::new(55.0, 55.0),
-                    Point::new(55.0, 55.0),
-                    Point::new(52.0, 52.0),
-                ],
-            }),
-        };
+        // Close pairs and a wall near the third robot: penalties are active.
+        let half = vec![
+            Point::new(55.0, 55.0),
+            Point::new(55.0, 55.0),
+            Point::new(52.0, 52.0),
+        ];
+        let goal = goal_with_room(&starts, &seps, &tumbles, half);
         let (prims, z) = from_schedule(&s, &goal);
         let need = goal.room.as_ref().unwrap().pair_distances(40.0);
-        let fit = ShapeFit {
-            prims: &prims,
-            goal: &goal,
-            need: &need,
-            mid: 25f64.to_radians(),
-            half: 15f64.to_radians(),
-            budget: std::cell::Cell::new(usize::MAX),
-            last: Default::default(),
-            scratch: Default::default(),
-        };
+        let fit = fit_of(&prims, &goal, &need, false);
         let z: Vec<f64> = z
             .iter()
             .enumerate()
