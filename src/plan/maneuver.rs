@@ -280,12 +280,18 @@ impl Planner for Maneuver {
                     leg_regions: Some(map.iter().map(|&k| usable[chain[k]]).collect()),
                     ..base.clone()
                 };
-                match continuous::solve(inst, &choice) {
-                    Ok(sol) => {
+                // Past the best so far, a chain's time solve stops at its first round.
+                let solved = match &best {
+                    Some((_, incumbent)) => continuous::solve_against(inst, &choice, incumbent),
+                    None => continuous::solve(inst, &choice).map(Some),
+                };
+                match solved {
+                    Ok(Some(sol)) => {
                         if best.as_ref().is_none_or(|(_, b)| better(&sol, b)) {
                             best = Some((choice, sol));
                         }
                     }
+                    Ok(None) => {}
                     Err(ContinuousFailure::Infeasible(w) | ContinuousFailure::Solver(w)) => {
                         reason.get_or_insert(w);
                     }
