@@ -1,5 +1,7 @@
 //! Verification by simulation: a plan is solved only if its simulated trajectory reaches the
-//! targets and keeps every limit at every sample.
+//! targets and keeps every limit at every sample. Pairs of robots are searched on a grid, and
+//! not at all during steps that move no robot relative to another (turns, and tumbles when
+//! every robot has the same tumble length), whose distances are those of the step's start.
 
 use crate::geometry::{close_pairs, point_segment_distance, rectangle, Cells, Point};
 use crate::motion::{Primitive, Schedule};
