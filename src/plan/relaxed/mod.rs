@@ -57,10 +57,11 @@ pub struct Relaxed {
     /// Runners-up handed on to be made in whole steps. Default 3.
     pub runners_up: usize,
     /// Largest swarm whose plans are always also tried as whole-step variants; larger swarms
-    /// get them only when none of the planner's own plans verifies. Default 100: at 100
-    /// robots they cost two thirds of the planning time (8-16 conic solves) and, in the
-    /// committed comparison run, shortened one of the 50 plans (designed-n100-s5: 10 -> 8
-    /// steps) and made three given-start plans that verify where the planner's own did not.
+    /// get them only when none of the planner's own plans verifies. Default 50: on the 50
+    /// instances of 100 robots of the comparison run (seeds 1-25, designed and given starts)
+    /// made always, they changed no plan once the programs were presolved
+    /// ([`crate::plan::instance::PRESOLVE_ABOVE`]; without it they shortened designed-n100-s5
+    /// 10 -> 8 steps) and took 18 % of the planning time.
     pub variants_up_to: usize,
     /// Largest swarm whose exact plan, when it is still more than `gap_tolerance` above the
     /// relaxation's bound after the search, is checked against the other choices in the
@@ -95,7 +96,7 @@ impl Default for Relaxed {
             dive_solves_per_robot: 4,
             reassign_rounds: 8,
             runners_up: 3,
-            variants_up_to: 100,
+            variants_up_to: 50,
             best_first_up_to: 6,
             best_first_choices: 20_000,
             best_first_bounds: 1_000,
