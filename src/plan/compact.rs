@@ -101,8 +101,9 @@ impl Room<'_> {
 const ROOM_SLACK_MM: f64 = 1e-3;
 
 /// Smallest swarm whose fits look for close pairs on a grid rather than among every pair.
-/// Measured (one thread, 20 and 8 generated instances): at 20 robots the grid took 8 % more
-/// CPU time, at 30 robots 16 % less, at 50 robots 30 % less.
+/// Measured (one thread, generated instances): with the grid from 16 robots, 40 instances of
+/// 10 and 20 robots took 8 % more CPU time; 8 of 30 robots 16 % less; at 50 robots planning
+/// took 30 % less.
 const GRID_FROM: usize = 25;
 
 /// How far a grid looks for the pairs closer than `need` (with their slack), rounding aside.
