@@ -803,11 +803,12 @@ fn refit(prims: &[Prim], z0: Vec<f64>, goal: &Goal, nearest: bool) -> Option<Vec
         .as_ref()
         .map(|room| room.pair_distances(goal.sweep_max_deg))
         .unwrap_or_default();
+    let reach = reach_of(&need);
     let problem = || ShapeFit {
         prims,
         goal,
         need: &need,
-        reach: reach_of(&need),
+        reach,
         grid: goal
             .room
             .as_ref()
