@@ -409,6 +409,8 @@ mod tests {
     fn pushing_a_state_by_runs_of_cells_matches_pushing_it_cell_by_cell() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         // Narrow sweeps (runs) and sweeps past 90 degrees (cell by cell), on a few grids.
+        // Against two references: the pushes offset by offset (the tie order), and, for each
+        // cell alone, the most of its start and of every push and offset landing on it.
         for (lo_deg, hi_deg) in [(10.0, 40.0), (0.0, 30.0), (20.0, 120.0), (5.0, 180.0)] {
             for n in [180, 360, 1080] {
                 let tf = TurnFree {
@@ -424,9 +426,11 @@ mod tests {
                 let t = tf.tables(n, la, lb);
                 let start: Vec<f64> = (0..n).map(|_| rng.gen_range(-1.0..1.0)).collect();
                 let (mut dst, mut arg) = (start.clone(), vec![(0, false); n]);
-                let (mut want, mut want_arg) = (start, vec![(0, false); n]);
-                for _ in 0..5 {
-                    let (a, v) = (rng.gen_range(0..n), rng.gen_range(-0.5..0.5));
+                let (mut want, mut want_arg) = (start.clone(), vec![(0, false); n]);
+                let pushes: Vec<(usize, f64)> = (0..5)
+                    .map(|_| (rng.gen_range(0..n), rng.gen_range(-0.5..0.5)))
+                    .collect();
+                for &(a, v) in &pushes {
                     t.push(a, v, &mut dst, &mut arg);
                     // As pushes were made before: offset by offset, +j then -j.
                     let c = 2 * a + n;
@@ -450,6 +454,39 @@ mod tests {
                         (x - y).abs() <= 1e-15,
                         "sweeps {lo_deg}..{hi_deg}, {n} cells"
                     );
+                }
+                // Cell by cell: the signed offsets o with a + o = b (mod n), |o| in lo..=hi.
+                let value = |a: usize, v: f64, o: i64| {
+                    let j = o.unsigned_abs() as usize;
+                    v + t.reach[j] * t.across[(2 * a + n).checked_add_signed(o as isize).unwrap()]
+                };
+                let lands =
+                    |a: usize, o: i64, b: usize| (a as i64 + o).rem_euclid(n as i64) == b as i64;
+                for b in 0..n {
+                    let mut most = start[b];
+                    for &(a, v) in &pushes {
+                        for j in t.lo..=t.hi {
+                            for o in [j as i64, -(j as i64)] {
+                                if lands(a, o, b) {
+                                    most = most.max(value(a, v, o));
+                                }
+                            }
+                        }
+                    }
+                    assert!(
+                        (dst[b] - most).abs() <= 1e-15,
+                        "sweeps {lo_deg}..{hi_deg}, {n} cells: cell {b} holds {} for {most}",
+                        dst[b]
+                    );
+                    // A cell that a push raised names an offset of one that reaches its value.
+                    if dst[b] > start[b] {
+                        let o = arg[b].0 as i64;
+                        let reached = (o.unsigned_abs() as usize) >= t.lo
+                            && pushes
+                                .iter()
+                                .any(|&(a, v)| lands(a, o, b) && value(a, v, o) == dst[b]);
+                        assert!(reached, "sweeps {lo_deg}..{hi_deg}, {n} cells: cell {b}");
+                    }
                 }
             }
         }
