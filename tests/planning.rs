@@ -658,6 +658,38 @@ fn relaxed_makes_its_close_choices_in_whole_steps_as_exact_does() {
 }
 
 #[test]
+fn relaxed_searches_an_approximate_plans_neighbours_for_time_and_keeps_the_first_as_an_option() {
+    // Given-start three-robot instances 15 and 7 of the comparison run, out of exact reach.
+    // On 15 the rounding meets the error bound and a swap of two vertices has the same error
+    // in less time: relaxed was 26.0 s against exact's 24.5 s. On 7 the swaps find less
+    // error whose whole-step plan leaves the workspace; the rounding's choice, kept as an
+    // option, still gives the plan of 21.54 mm RMS (the re-plan with room alone: 22.72).
+    use magswarm::generate::{generate, InstanceKind};
+    let solve = |seed| {
+        let problem = generate(InstanceKind::Given, 3, seed).unwrap();
+        let relaxed = pipeline::solve(&problem, &plan::relaxed::Relaxed::default());
+        let exact = pipeline::solve(&problem, &plan::exact::Exact::default());
+        assert_eq!(relaxed.status, Status::Approximate, "{seed}");
+        assert_eq!(exact.status, Status::Approximate, "{seed}");
+        let rms = |r: &Report| r.objective.unwrap();
+        (
+            rms(&relaxed),
+            relaxed.duration_s(),
+            rms(&exact),
+            exact.duration_s(),
+        )
+    };
+    let (r_rms, r_s, e_rms, e_s) = solve(15);
+    assert!(r_rms <= e_rms * (1.0 + 1e-6), "15: {r_rms} vs {e_rms} mm");
+    assert!(r_s <= e_s + 1e-9, "15: relaxed {r_s} s vs exact {e_s} s");
+    let (r_rms, _, e_rms, _) = solve(7);
+    assert!(
+        r_rms < 21.6 && r_rms < e_rms,
+        "7: {r_rms} vs exact {e_rms} mm"
+    );
+}
+
+#[test]
 fn on_obstacles_without_a_discrete_choice_relaxed_and_exact_plan_as_maneuver() {
     // A batch running them all plans such a problem once (`Planner::same_plan_as`): the
     // claim is by construction, and the plans agree.

@@ -45,7 +45,9 @@ pub struct Relaxed {
     /// another the inventory holds. Default 40.
     pub swap_budget: usize,
     /// A plan within this relative distance of the relaxation's bound closes the gap (no dive,
-    /// no swaps). Default 0.01.
+    /// no swaps; an approximate plan of up to `best_first_up_to` robots is still swapped for
+    /// one of as little error in less time, which its error bound does not cover). Default
+    /// 0.01.
     pub gap_tolerance: f64,
     /// Largest swarm the planner dives for (branches on the discrete choices); larger ones only
     /// round. Default 12.
@@ -402,8 +404,16 @@ impl Planner for Relaxed {
             )));
         };
         // Local search over the neighbours (first improvement), within the budget, unless the
-        // bound is met.
-        let mut budget = if closes_gap(&Some((choice.clone(), sol.clone()))) {
+        // bound is met. An approximate plan's bound is its error's alone: in small swarms the
+        // search goes on for shorter plans of as little error (given-n3-s15 of the comparison
+        // run: two vertices swapped, the same error, 47.7 -> 40.6 steps in the continuous
+        // model), and the choice that met the bound stays an option, for when what the search
+        // finds fails in whole steps (given-n3-s7: less error, but its plan left the
+        // workspace).
+        let error_only = sol.error_sq > 0.0 && n <= self.best_first_up_to;
+        let met = closes_gap(&Some((choice.clone(), sol.clone())));
+        let fallback = (met && error_only).then(|| (choice.clone(), sol.clone()));
+        let mut budget = if met && !error_only {
             0
         } else {
             self.swap_budget
@@ -464,7 +474,12 @@ impl Planner for Relaxed {
         // The least error over all choices is proven when the plan meets the relaxation's.
         let exhaustive =
             error_bound.is_some_and(|lb| sol.error_sq <= lb * (1.0 + 1e-6) + EXACT_ERROR_SQ);
-        let alternatives = runners_up(pool, &choice, &sol, self.runners_up);
+        let mut alternatives = runners_up(pool, &choice, &sol, self.runners_up);
+        if let Some((c, s)) = fallback.filter(|(c, _)| *c != choice) {
+            if alternatives.iter().all(|(a, _)| *a != c) {
+                alternatives.push((c, s));
+            }
+        }
         Ok(Candidate {
             choice,
             continuous: sol,
