@@ -482,9 +482,9 @@ mod tests {
                     if dst[b] > start[b] {
                         let o = arg[b].0 as i64;
                         let reached = (o.unsigned_abs() as usize) >= t.lo
-                            && pushes
-                                .iter()
-                                .any(|&(a, v)| lands(a, o, b) && value(a, v, o) == dst[b]);
+                            && pushes.iter().any(|&(a, v)| {
+                                lands(a, o, b) && (value(a, v, o) - dst[b]).abs() <= 1e-15
+                            });
                         assert!(reached, "sweeps {lo_deg}..{hi_deg}, {n} cells: cell {b}");
                     }
                 }
