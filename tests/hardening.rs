@@ -677,3 +677,83 @@ fn oversized_files_and_descriptions_are_refused() {
     let err = text(&out.stderr);
     assert!(err.contains("description") && err.contains("4096"), "{err}");
 }
+
+#[test]
+fn an_error_quotes_at_most_80_characters_of_a_value() {
+    let dir = Dir::new();
+    let long = "v".repeat(100_000);
+    let with = |tail: &str| two_robots() + tail;
+    // An unknown `[expect]` word (a serde message), an unknown key (a field path) and a
+    // 100,000-character robot name (the project's own message).
+    let cases = [
+        (
+            "status.toml",
+            with(&format!("\n[expect]\nstatus = \"{long}\"\n")),
+        ),
+        (
+            "key.toml",
+            with(&format!("\n[expect]\n{long} = \"solved\"\n")),
+        ),
+        (
+            "name.toml",
+            two_robots().replacen("name = \"", &format!("name = \"{long}"), 1),
+        ),
+    ];
+    for (file, body) in cases {
+        dir.write(file, &body);
+        let out = dir.run(&["check", file]);
+        assert_eq!(out.status.code(), Some(1), "{file}");
+        let err = text(&out.stderr);
+        assert!(err.len() < 2_000, "{file}: a {} byte message", err.len());
+        assert!(
+            file == "name.toml" || err.contains(" characters)"),
+            "{file}: {err}"
+        );
+        assert!(!err.contains(&"v".repeat(81)), "{file}: {err}");
+    }
+    // Short values are quoted whole.
+    let out = magswarm::input::clipped("unknown variant `solvd`, expected `solved`");
+    assert_eq!(out, "unknown variant `solvd`, expected `solved`");
+}
+
+#[test]
+fn a_swarm_that_cannot_fit_its_workspace_apart_is_refused_on_input() {
+    let dir = Dir::new();
+    // 2,000 given robots 12 mm apart in 120 x 120 mm: at most 153 fit.
+    let mut body = String::from(
+        "format = 1\n[workspace]\nwidth_mm = 120\nheight_mm = 120\n[limits]\nmin_distance_mm = 12\n",
+    );
+    let mut targets = Vec::new();
+    for k in 0..2000 {
+        let (x, y) = ((k % 40) as f64 * 1.5 - 30.0, (k / 40) as f64 * 1.0 - 25.0);
+        body += &format!(
+            "[[swarm.robot]]\nname = \"r{k}\"\npivot_separation_mm = 3\nstart_mm = [{x}, {y}]\n"
+        );
+        targets.push(format!("[{}, {}]", x + 0.5, y));
+    }
+    body += &format!("[targets]\npoints_mm = [{}]\n", targets.join(", "));
+    dir.write("crowd.toml", &body);
+    let out = dir.run(&["check", "crowd.toml"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("swarm: 2000 robots cannot lie 12 mm apart")
+            && err.contains("at most 153 fit"),
+        "{err}"
+    );
+    // More [[swarm.robot]] entries than the cap are refused by count, whatever the distance.
+    let mut body = String::from("format = 1\n");
+    for k in 0..10_001 {
+        body += &format!(
+            "[[swarm.robot]]\nname = \"r{k}\"\npivot_separation_mm = 3\nstart_mm = [0, 0]\n"
+        );
+    }
+    body += "[targets]\npoints_mm = [[1, 1]]\n";
+    dir.write("many.toml", &body);
+    let err = text(&dir.run(&["check", "many.toml"]).stderr);
+    let head: String = err.chars().take(300).collect();
+    assert!(
+        err.contains("swarm.robot: 10001 robots is more than this build plans for (10000)"),
+        "{head}"
+    );
+}

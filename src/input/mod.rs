@@ -39,8 +39,57 @@ pub struct FieldIssue {
 
 impl fmt::Display for FieldIssue {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", self.field, self.reason)
+        write!(f, "{}: {}", clipped(&self.field), clipped(&self.reason))
     }
+}
+
+/// Most characters of one value an error message quotes: a value longer than this (a quoted
+/// span, or a run of characters without a space) is cut there, with its length said.
+pub const MAX_QUOTED_CHARS: usize = 80;
+
+/// `text` with every value longer than [`MAX_QUOTED_CHARS`] cut: spans quoted by backticks,
+/// double quotes or single quotes (an apostrophe inside a word does not open one), and runs of
+/// characters without white space.
+pub fn clipped(text: &str) -> String {
+    let chars: Vec<char> = text.chars().collect();
+    let mut out = String::with_capacity(text.len().min(4 * MAX_QUOTED_CHARS));
+    let cut = |out: &mut String, value: &[char]| {
+        if value.len() > MAX_QUOTED_CHARS {
+            out.extend(&value[..MAX_QUOTED_CHARS]);
+            out.push_str(&format!("... ({} characters)", value.len()));
+        } else {
+            out.extend(value);
+        }
+    };
+    let mut k = 0;
+    while k < chars.len() {
+        let c = chars[k];
+        let opens = match c {
+            '`' | '"' => true,
+            '\'' => k == 0 || !chars[k - 1].is_alphanumeric(),
+            _ => false,
+        };
+        let close = opens
+            .then(|| chars[k + 1..].iter().position(|&d| d == c))
+            .flatten();
+        if let Some(len) = close {
+            out.push(c);
+            cut(&mut out, &chars[k + 1..k + 1 + len]);
+            out.push(c);
+            k += len + 2;
+        } else if c.is_whitespace() {
+            out.push(c);
+            k += 1;
+        } else {
+            let len = chars[k..]
+                .iter()
+                .position(|d| d.is_whitespace())
+                .unwrap_or(chars.len() - k);
+            cut(&mut out, &chars[k..k + len]);
+            k += len;
+        }
+    }
+    out
 }
 
 fn list(issues: &[FieldIssue]) -> String {
@@ -67,7 +116,7 @@ pub enum InputError {
         source: std::io::Error,
     },
     /// The file is not valid TOML or does not have the format's shape.
-    #[error("{}{}: {}{message}", file.display(), at(location), field.as_deref().map(|f| format!("{f}: ")).unwrap_or_default())]
+    #[error("{}{}: {}{}", file.display(), at(location), field.as_deref().map(|f| format!("{}: ", clipped(f))).unwrap_or_default(), clipped(message))]
     Syntax {
         file: PathBuf,
         field: Option<String>,

@@ -85,6 +85,9 @@ fn convert(check: &mut Checker, raw: RawProblem, stem: String) -> Option<Problem
         )
         .unwrap_or(0.0);
     let limits = limits(check, &raw.limits);
+    if let Some(l) = &limits {
+        packing(check, &workspace, slots.len(), l.min_distance_mm);
+    }
     let coils = coils(check, &raw.coils);
     let slip = slip(check, raw.slip.as_ref());
     let start_region = raw
@@ -197,6 +200,26 @@ fn convert(check: &mut Checker, raw: RawProblem, stem: String) -> Option<Problem
         slip: slip?,
         expect,
     })
+}
+
+/// Refuses a swarm that cannot lie in the workspace with its robots `r` apart: discs of radius
+/// `r / 2` about the centres are disjoint and lie in the workspace grown by `r / 2`, so at most
+/// `(W H + (W + H) r + pi r^2 / 4) / (pi r^2 / 4)` robots fit.
+fn packing(check: &mut Checker, workspace: &Workspace, n: usize, r: f64) {
+    let (w, h) = (workspace.width, workspace.height);
+    if !(r > 0.0 && w.is_finite() && h.is_finite()) {
+        return;
+    }
+    let disc = std::f64::consts::PI * r * r / 4.0;
+    let capacity = ((w * h + (w + h) * r + disc) / disc).floor();
+    if n as f64 > capacity {
+        check.fail(
+            "swarm",
+            format!(
+                "{n} robots cannot lie {r} mm apart (limits.min_distance_mm) in the {w} x {h} mm workspace: at most {capacity} fit"
+            ),
+        );
+    }
 }
 
 /// `[slip]`: the spreads of the slip model, each defaulted.
@@ -326,6 +349,15 @@ fn swarm(check: &mut Checker, raw: &RawSwarm) -> (Vec<RobotSlot>, Vec<InventoryI
 
     let mut slots = Vec::new();
     let mut names = HashSet::new();
+    if raw.robot.len() > MAX_ROBOTS {
+        check.fail(
+            "swarm.robot",
+            format!(
+                "{} robots is more than this build plans for ({MAX_ROBOTS})",
+                raw.robot.len()
+            ),
+        );
+    }
     for (i, r) in raw.robot.iter().enumerate() {
         let field = format!("swarm.robot[{i}]");
         if check.name(&format!("{field}.name"), &r.name) && !names.insert(r.name.clone()) {
