@@ -119,12 +119,43 @@ fn maneuvers(c: &mut Criterion) {
     group.finish();
 }
 
+/// The ten two-robot problems of `tests/instances/peer_pairs/` (fixed targets, 12 mm apart),
+/// on which the strongest public planner takes about 95 ms each: `peer_pairs/PLANNER/pairNN`.
+fn peer_pairs(c: &mut Criterion) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/instances/peer_pairs");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .expect("the peer pairs")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    files.sort();
+    for name in ["relaxed", "exact"] {
+        let p = planner(name).expect("known planner");
+        let mut group = c.benchmark_group(format!("peer_pairs/{name}"));
+        for file in &files {
+            let problem = magswarm::load_problem(file).expect("a valid pair");
+            let report = solve(&problem, p.as_ref());
+            println!(
+                "  peer_pairs/{name}/{}: {}, {} steps",
+                problem.name,
+                report.status.as_str(),
+                report.steps()
+            );
+            group.bench_with_input(
+                BenchmarkId::from_parameter(&problem.name),
+                &problem,
+                |b, problem| b.iter(|| solve(black_box(problem), p.as_ref())),
+            );
+        }
+        group.finish();
+    }
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default()
         .sample_size(10)
         .warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(2));
-    targets = planners, thousand, maneuvers
+    targets = planners, thousand, maneuvers, peer_pairs
 }
 criterion_main!(benches);

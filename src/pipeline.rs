@@ -7,7 +7,7 @@ use crate::geometry::Point;
 use crate::plan::instance::{zigzag, Instance};
 use crate::plan::synthesis::SplitOrder;
 use crate::plan::{
-    build_plan, compact, continuous, precheck, Candidate, Plan, PlanError, Planner,
+    build_plan, compact, continuous, precheck, steps, Candidate, Plan, PlanError, Planner,
     MAX_PLAN_ROBOT_STEPS,
 };
 use crate::problem::{Problem, EXACT_TOLERANCE_MM};
@@ -212,6 +212,26 @@ fn solve_with_room(
     if let Some(why) = precheck(&inst) {
         return Report::without_plan(&problem.name, name, Status::Infeasible, why, ms(&clock));
     }
+    if let Some(e) = planner.refuses(&inst) {
+        return Report::failed(&problem.name, name, e, ms(&clock));
+    }
+    // Nothing to choose: the core plans the one (A, B) there is.
+    if planner.whole_step_variants().is_some() {
+        if let Some((cand, goal)) = steps::goal::fixed_candidate(&inst) {
+            if let Some(mut report) = core_report(problem, &inst, name, &cand, goal, 0.0) {
+                // Above the core's bound, the full bound (turns, the robots' detours) may be
+                // higher.
+                let core_bound = cand.step_bound.unwrap_or(0);
+                if report.steps() > core_bound {
+                    if let Ok(full) = crate::plan::bound::step_bound(&inst, &cand.choice, 0.0) {
+                        raise_bound(&mut report, full, problem.limits.step_rate_hz);
+                    }
+                }
+                report.solve_ms = ms(&clock);
+                return report;
+            }
+        }
+    }
     let cand = match planner.plan(&inst) {
         Ok(c) => c,
         Err(e) => return Report::failed(&problem.name, name, e, ms(&clock)),
@@ -371,6 +391,22 @@ fn solve_with_room(
     }
     report.solve_ms = ms(&clock);
     report
+}
+
+/// An exact plan's report with its bound raised to `steps` primitives where that is higher.
+fn raise_bound(report: &mut Report, steps: usize, rate_hz: f64) {
+    let lb = steps as f64 / rate_hz;
+    if report.lower_bound_s.is_some_and(|old| old >= lb) {
+        return;
+    }
+    let duration = report.duration_s();
+    report.lower_bound_s = Some(lb);
+    report.gap = Some(if duration > 0.0 {
+        ((duration - lb) / duration).max(0.0)
+    } else {
+        0.0
+    });
+    report.optimal = duration - lb <= OPTIMALITY_TOLERANCE * duration.max(1.0);
 }
 
 /// Whether report `a` is better than `b`: verified before failed, exact before approximate;
@@ -580,6 +616,112 @@ fn whole_steps(
         Ok(p) => p,
         Err(e) => return Report::failed(&problem.name, name, e, solve_ms),
     };
+    let req = requirements(problem, inst, cand);
+    if let Some(cache) = shorten_with {
+        shorten(problem, &mut plan, &req, cache, inst.deadline);
+    }
+    report_plan(problem, inst, name, cand, plan, solve_ms)
+}
+
+/// The largest planned final error of a candidate's robots (mm).
+fn planned_error(cand: &Candidate) -> f64 {
+    cand.continuous
+        .errors
+        .iter()
+        .map(|e| e.norm())
+        .fold(0.0, f64::max)
+}
+
+/// What verification asks of a candidate's plans: the problem's limits, and the candidate's
+/// planned error for approximate plans.
+fn requirements<'a>(problem: &'a Problem, inst: &Instance, cand: &Candidate) -> Requirements<'a> {
+    let planned_error = planned_error(cand);
+    let exact = cand.continuous.error_sq == 0.0;
+    Requirements {
+        formation_centre: inst.formation_centre,
+        workspace: problem.workspace,
+        obstacles: &problem.obstacles,
+        limits: problem.limits,
+        start_region: problem
+            .start_region
+            .map(|r| (r, problem.slots.iter().map(|s| s.start.is_none()).collect())),
+        error_tolerance_mm: if exact {
+            EXACT_TOLERANCE_MM
+        } else {
+            planned_error + EXACT_TOLERANCE_MM
+        },
+    }
+}
+
+/// Primitives beyond its bound the core tries before the pipeline plans the candidate the
+/// older way (continuous legs made whole, then shortened).
+const CORE_EXTRA_STEPS: usize = 2;
+
+/// The whole-step core's plan of a candidate: the shortest schedule it finds to the
+/// candidate's (A, B) that passes verification; `None` when it finds none.
+fn core_report(
+    problem: &Problem,
+    inst: &Instance,
+    name: &str,
+    cand: &Candidate,
+    goal: (Point, Point),
+    solve_ms: f64,
+) -> Option<Report> {
+    let req = requirements(problem, inst, cand);
+    let robots = &cand.choice.robots;
+    let start = crate::sim::SwarmState {
+        positions: cand.continuous.starts.clone(),
+        heading_deg: inst.heading_deg,
+    };
+    let targets = &cand.continuous.targets;
+    let limits = steps::StepLimits {
+        sweeps: steps::shape::Sweeps {
+            min_deg: problem.limits.sweep_min_deg,
+            max_deg: problem.limits.sweep_max_deg,
+        },
+        turns: problem.limits.turn_in_place,
+        step_s: 1.0 / problem.limits.step_rate_hz,
+    };
+    let mut accept = |s: &crate::motion::Schedule| {
+        robots.len().saturating_mul(s.len()) <= MAX_PLAN_ROBOT_STEPS
+            && verify::passes(robots, &start, targets, s, &req)
+    };
+    let room = steps::room(inst, robots, &start.positions);
+    let settings = steps::CoreSettings {
+        extra_steps: CORE_EXTRA_STEPS,
+        ..Default::default()
+    };
+    let found = steps::reach(
+        goal.0,
+        goal.1,
+        inst.heading_deg,
+        &limits,
+        &settings,
+        &room,
+        &mut accept,
+    )?;
+    let plan = Plan {
+        robots: robots.clone(),
+        starts: cand.continuous.starts.clone(),
+        targets: targets.clone(),
+        heading_deg: inst.heading_deg,
+        schedule: found.schedule,
+        a: goal.0,
+        b: goal.1,
+        a_waypoints: vec![goal.0],
+    };
+    Some(report_plan(problem, inst, name, cand, plan, solve_ms))
+}
+
+/// Verification, coils and report of a plan made for `cand`.
+fn report_plan(
+    problem: &Problem,
+    inst: &Instance,
+    name: &str,
+    cand: &Candidate,
+    plan: Plan,
+    solve_ms: f64,
+) -> Report {
     let robot_steps = plan.robots.len().saturating_mul(plan.schedule.len());
     if robot_steps > MAX_PLAN_ROBOT_STEPS {
         return Report::without_plan(
@@ -594,30 +736,9 @@ fn whole_steps(
             solve_ms,
         );
     }
-    let planned_error = cand
-        .continuous
-        .errors
-        .iter()
-        .map(|e| e.norm())
-        .fold(0.0, f64::max);
+    let planned_error = planned_error(cand);
     let exact = cand.continuous.error_sq == 0.0;
-    let req = Requirements {
-        formation_centre: inst.formation_centre,
-        workspace: problem.workspace,
-        obstacles: &problem.obstacles,
-        limits: problem.limits,
-        start_region: problem
-            .start_region
-            .map(|r| (r, problem.slots.iter().map(|s| s.start.is_none()).collect())),
-        error_tolerance_mm: if exact {
-            EXACT_TOLERANCE_MM
-        } else {
-            planned_error + EXACT_TOLERANCE_MM
-        },
-    };
-    if let Some(cache) = shorten_with {
-        shorten(problem, &mut plan, &req, cache, inst.deadline);
-    }
+    let req = requirements(problem, inst, cand);
     let (verification, trajectory) = match verify::verify(
         &plan.robots,
         &plan.start_state(),

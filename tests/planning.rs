@@ -803,3 +803,43 @@ fn presolved_programs_of_a_large_swarm_keep_their_optima() {
         }
     }
 }
+
+#[test]
+fn the_peer_pairs_are_solved_exactly_within_a_sixth_of_their_bound() {
+    // The ten two-robot problems the strongest public planner is timed on (fixed targets,
+    // 12 mm apart at every instant): nothing to choose, so the whole-step core plans them.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/instances/peer_pairs");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 10);
+    for file in &files {
+        let problem = magswarm::load_problem(file).unwrap();
+        let Some(magswarm::problem::Targets::Points(targets)) = Some(problem.targets.clone())
+        else {
+            panic!("{file:?}: explicit targets");
+        };
+        for name in ["relaxed", "exact"] {
+            let r = pipeline::solve(&problem, plan::planner(name).unwrap().as_ref());
+            assert_eq!(
+                r.status,
+                Status::Solved,
+                "{file:?} [{name}]: {:?}",
+                r.reason
+            );
+            let plan = r.plan.as_ref().unwrap();
+            let end = Simulator::new(&plan.robots)
+                .run(&plan.start_state(), &plan.schedule)
+                .unwrap();
+            for (p, q) in end.positions.iter().zip(&targets) {
+                assert!((p - q).norm() <= 1e-6, "{file:?} [{name}]: {p} for {q}");
+            }
+            let lb = r.lower_bound_s.expect("a bound");
+            assert!(lb <= r.duration_s() + 1e-9, "{file:?} [{name}]");
+            let gap = r.gap.expect("a gap");
+            assert!(gap <= 1.0 / 6.0, "{file:?} [{name}]: gap {gap}");
+        }
+    }
+}

@@ -420,13 +420,19 @@ impl Planner for Exact {
             .map(|_| "maneuver")
     }
 
-    fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
-        if inst.n() > self.max_robots {
-            return Err(PlanError::TooLarge(format!(
+    fn refuses(&self, inst: &Instance) -> Option<PlanError> {
+        (inst.n() > self.max_robots).then(|| {
+            PlanError::TooLarge(format!(
                 "too large for exact (n = {}, limit {})",
                 inst.n(),
                 self.max_robots
-            )));
+            ))
+        })
+    }
+
+    fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
+        if let Some(e) = self.refuses(inst) {
+            return Err(e);
         }
         if !inst.obstacles.is_empty() {
             return super::maneuver::Maneuver::around(self.clone()).plan(inst);

@@ -14,6 +14,7 @@ pub mod maneuver;
 pub mod path;
 pub mod regions;
 pub mod relaxed;
+pub mod steps;
 pub mod synthesis;
 pub(crate) mod turn_free;
 
@@ -88,6 +89,11 @@ impl From<continuous::ContinuousFailure> for PlanError {
 pub trait Planner: Sync {
     fn name(&self) -> &'static str;
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError>;
+
+    /// Why this planner refuses `inst` before any planning (its size), if it does.
+    fn refuses(&self, _inst: &Instance) -> Option<PlanError> {
+        None
+    }
 
     /// Why this planner does not take `problem`, if it does not: it is then not run, and the
     /// report says `not applicable`.

@@ -1,0 +1,291 @@
+//! The whole-step core: for a target (A, B) of the swarm's own space and a starting heading, a
+//! short schedule that reaches it exactly, and a lower bound on the primitives of any schedule
+//! that does.
+//!
+//! Every robot ends at `p_i + s_i A + t_i B` (MODEL.md), so the core plans one unit robot. A
+//! pivot step moves it at most `sin(theta_max / 2)` and a tumble exactly one unit, which gives
+//! the bound ([`step_bound`]). Schedules are made in whole steps from the start: a [`shape`]
+//! fixes the primitives (walks, runs of tumbles, turns) and its sweeps and turn angles are
+//! fitted to the target exactly; [`search`] proposes the shapes of each length, shortest
+//! first. The caller judges each schedule (robots apart, inside the workspace) and takes the
+//! first it accepts.
+
+pub mod goal;
+pub mod search;
+pub mod shape;
+
+use crate::geometry::Point;
+use crate::motion::Schedule;
+use search::{guesses, run_options};
+use shape::{Room, Sweeps};
+
+/// What the core may use.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepLimits {
+    pub sweeps: Sweeps,
+    /// Whether turns in place may be used.
+    pub turns: bool,
+    /// Seconds per primitive.
+    pub step_s: f64,
+}
+
+/// Settings of the core's search, with their defaults.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoreSettings {
+    /// Primitives beyond the bound tried before the core gives up (default 6).
+    pub extra_steps: usize,
+    /// Guesses fitted per length and turn count, the closest first (default 12).
+    pub fits_per_length: usize,
+    /// Largest distance (unit robot) from the target that counts as on it (default 1e-11).
+    pub tolerance: f64,
+}
+
+impl Default for CoreSettings {
+    fn default() -> Self {
+        CoreSettings {
+            extra_steps: 6,
+            fits_per_length: 12,
+            tolerance: 1e-11,
+        }
+    }
+}
+
+/// Distance below which a displacement counts as none (unit robot).
+const NONE: f64 = 1e-9;
+
+/// Pivot steps at least needed for `a`: each moves the unit robot by `sin(|theta| / 2)`, at
+/// most `sin(theta_max / 2)` and at least `sin(theta_min / 2)` (so one step cannot make less).
+pub fn pivot_floor(a: Point, sweeps: &Sweeps) -> usize {
+    let len = a.norm();
+    if len <= NONE {
+        return 0;
+    }
+    let most = (sweeps.max_deg / 2.0).to_radians().sin();
+    let least = (sweeps.min_deg / 2.0).to_radians().sin();
+    let k = (len / most - 1e-9).ceil().max(1.0) as usize;
+    if k == 1 && len < least - 1e-12 {
+        2
+    } else {
+        k
+    }
+}
+
+/// Tumbles at least needed for `b`: each adds a unit vector, so `|B|` of them, and one only for
+/// `|B| = 1`.
+pub fn tumble_floor(b: Point) -> usize {
+    let len = b.norm();
+    if len <= NONE {
+        0
+    } else if (len - 1.0).abs() <= NONE {
+        1
+    } else {
+        ((len - 1e-9).ceil() as usize).max(2)
+    }
+}
+
+/// A lower bound on the primitives of every schedule that reaches (A, B).
+pub fn step_bound(a: Point, b: Point, sweeps: &Sweeps) -> usize {
+    pivot_floor(a, sweeps) + tumble_floor(b)
+}
+
+/// Room (mm) a plan keeps beyond the verifier's limits: the core checks the room at quarter
+/// sweeps, and a pair's relative path bows between them by less than this (at 9 mm of
+/// separation difference and sweeps to 90 degrees, 0.04 mm).
+pub const PLAN_MARGIN_MM: f64 = 0.05;
+
+/// The room of robots `robots` starting at `starts`: every pair the minimum distance apart,
+/// every centre its footprint's half diagonal inside the workspace, each with
+/// [`PLAN_MARGIN_MM`] to spare.
+pub fn room(
+    inst: &crate::plan::instance::Instance,
+    robots: &[crate::robot::Robot],
+    starts: &[Point],
+) -> Room {
+    let r = inst.limits.min_distance_mm;
+    let mut pairs = Vec::new();
+    if r > 0.0 {
+        for i in 0..robots.len() {
+            for j in i + 1..robots.len() {
+                let (ri, rj) = (&robots[i], &robots[j]);
+                pairs.push((
+                    starts[i] - starts[j],
+                    ri.primary_separation() - rj.primary_separation(),
+                    ri.tumble_length - rj.tumble_length,
+                    r + PLAN_MARGIN_MM,
+                ));
+            }
+        }
+    }
+    let (hw, hh) = (inst.workspace.width / 2.0, inst.workspace.height / 2.0);
+    let robots = robots
+        .iter()
+        .zip(starts)
+        .map(|(robot, &p)| {
+            let m = crate::plan::instance::Instance::reach(robot) + PLAN_MARGIN_MM;
+            (
+                p,
+                robot.primary_separation(),
+                robot.tumble_length,
+                Point::new(-hw + m, -hh + m),
+                Point::new(hw - m, hh - m),
+            )
+        })
+        .collect();
+    Room { pairs, robots }
+}
+
+/// What the core found.
+#[derive(Debug, Clone)]
+pub struct Found {
+    pub schedule: Schedule,
+    /// The bound of [`step_bound`].
+    pub bound: usize,
+}
+
+/// The shortest schedule the core finds from heading `heading_deg` to (A, B) that `accept`
+/// takes, trying lengths from the bound up to `settings.extra_steps` more.
+pub fn reach(
+    a: Point,
+    b: Point,
+    heading_deg: f64,
+    limits: &StepLimits,
+    settings: &CoreSettings,
+    room: &Room,
+    accept: &mut dyn FnMut(&Schedule) -> bool,
+) -> Option<Found> {
+    let sweeps = &limits.sweeps;
+    let bound = step_bound(a, b, sweeps);
+    let (m0, k0) = (pivot_floor(a, sweeps), tumble_floor(b));
+    let max_turns = if limits.turns { 3 } else { 0 };
+    for total in bound..=bound + settings.extra_steps {
+        for turns in 0..=max_turns.min(total - bound) {
+            let mut pool = Vec::new();
+            for tumbles in k0..=k0 + 1 {
+                let Some(pivots) = total.checked_sub(tumbles + turns) else {
+                    continue;
+                };
+                if pivots < m0 {
+                    continue;
+                }
+                for runs in run_options(b, tumbles, NONE) {
+                    pool.extend(guesses((a, b), heading_deg, &runs, pivots, turns, sweeps));
+                }
+            }
+            pool.sort_by(|x, y| x.miss.total_cmp(&y.miss));
+            for g in pool.into_iter().take(settings.fits_per_length) {
+                let Some(z) =
+                    g.shape
+                        .fit(heading_deg, g.z, sweeps, (a, b), room, settings.tolerance)
+                else {
+                    continue;
+                };
+                let schedule = g.shape.schedule(&z, sweeps, limits.step_s);
+                if accept(&schedule) {
+                    return Some(Found { schedule, bound });
+                }
+            }
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::{PivotEnd, Primitive, TumbleSense};
+    use crate::sim::UnitState;
+    use rand::{Rng, SeedableRng};
+
+    /// A random schedule of pivot groups and tumbles (no turns).
+    fn planted(rng: &mut rand_chacha::ChaCha8Rng, sweeps: &Sweeps) -> Schedule {
+        let mut s = Schedule::new();
+        for _ in 0..rng.gen_range(1..4) {
+            let mut end = if rng.gen() { PivotEnd::S } else { PivotEnd::N };
+            let mut sign = if rng.gen() { 1.0 } else { -1.0 };
+            for _ in 0..rng.gen_range(0..8) {
+                let m = rng.gen_range(sweeps.min_deg..=sweeps.max_deg);
+                s.push(Primitive::pivot(end, sign * m), 0.5);
+                end = end.other();
+                sign = -sign;
+            }
+            for _ in 0..rng.gen_range(0..3) {
+                let sense = if rng.gen() {
+                    TumbleSense::Forward
+                } else {
+                    TumbleSense::Backward
+                };
+                s.push(Primitive::Tumble { sense }, 0.5);
+            }
+        }
+        s
+    }
+
+    #[test]
+    fn planted_targets_are_reached_exactly_and_the_bound_holds() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let sweeps = Sweeps {
+            min_deg: 5.0,
+            max_deg: 45.0,
+        };
+        let limits = StepLimits {
+            sweeps,
+            turns: true,
+            step_s: 0.5,
+        };
+        let (mut longer, mut total) = (0, 0);
+        let (mut extra, mut planted_extra) = (0, 0);
+        for case in 0..60 {
+            let plan = planted(&mut rng, &sweeps);
+            let heading = rng.gen_range(-180.0..180.0);
+            let end = UnitState::new(heading).after_schedule(&plan);
+            let bound = step_bound(end.a, end.b, &sweeps);
+            assert!(
+                bound <= plan.len(),
+                "{case}: bound {bound} > {}",
+                plan.len()
+            );
+            let found = reach(
+                end.a,
+                end.b,
+                heading,
+                &limits,
+                &CoreSettings {
+                    extra_steps: 8,
+                    ..Default::default()
+                },
+                &Room::default(),
+                &mut |_| true,
+            )
+            .unwrap_or_else(|| panic!("{case}: no schedule for {plan:?}"));
+            let got = UnitState::new(heading).after_schedule(&found.schedule);
+            assert!(
+                (got.a - end.a).norm() + (got.b - end.b).norm() < 1e-9,
+                "{case}"
+            );
+            for step in &found.schedule.steps {
+                if let Primitive::Pivot { sweep_deg, .. } = step.primitive {
+                    let m = sweep_deg.abs();
+                    assert!(
+                        m >= sweeps.min_deg - 1e-9 && m <= sweeps.max_deg + 1e-9,
+                        "{case}: {m}"
+                    );
+                }
+            }
+            total += 1;
+            extra += found.schedule.len() - bound;
+            planted_extra += plan.len() - bound;
+            if found.schedule.len() > plan.len() {
+                longer += 1;
+            }
+        }
+        // Planted schedules are random, so most are far above the bound; the core's are not.
+        assert!(
+            longer * 10 <= total,
+            "{longer} of {total} longer than planted"
+        );
+        assert!(
+            2 * extra <= planted_extra,
+            "{extra} steps above the bounds, planted {planted_extra}"
+        );
+    }
+}
