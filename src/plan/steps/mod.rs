@@ -171,6 +171,10 @@ pub fn reach(
                     pool.extend(guesses((a, b), heading_deg, &runs, pivots, turns, sweeps));
                 }
             }
+            // Closest first, counting how far each breaks the room.
+            for g in &mut pool {
+                g.miss += g.shape.violation(heading_deg, &g.z, sweeps, room);
+            }
             pool.sort_by(|x, y| x.miss.total_cmp(&y.miss));
             for g in pool.into_iter().take(settings.fits_per_length) {
                 let Some(z) =

@@ -231,6 +231,27 @@ impl Shape {
         (a, b)
     }
 
+    /// How much the shape breaks `room` at the ends of its primitives (the sum of the
+    /// violations there): a cheap measure for ranking guesses, not a check.
+    pub fn violation(&self, w0: f64, z: &[f64], sweeps: &Sweeps, room: &Room) -> f64 {
+        if room.is_empty() {
+            return 0.0;
+        }
+        let (mut a, mut b, mut u) = (Point::zeros(), Point::zeros(), unit(w0));
+        let mut total = 0.0;
+        for op in self.ops(z, sweeps) {
+            let next = turned(u, op.rot[3]);
+            match op.kind {
+                OpKind::Pivot { end } => a += 0.5 * end * (next - u),
+                OpKind::Run { count, sense } => b += count as f64 * sense * u,
+                OpKind::Turn => continue,
+            }
+            u = next;
+            room.violations(a, b, |_, v, _, _| total += v);
+        }
+        total
+    }
+
     /// The residuals `(A - A*, B - B*)`, then one per constraint of `room` (the sum of its
     /// violations over the samples: zero where it holds), and their Jacobian by the raw knobs,
     /// in forward mode: the heading's, A's and B's derivatives are carried along the ops.
