@@ -217,12 +217,15 @@ fn solve_with_room(
     }
     // Nothing to choose: the core plans the one (A, B) there is.
     if planner.whole_step_variants().is_some() {
-        if let Some((cand, goal)) = steps::goal::fixed_candidate(&inst) {
-            if let Some(mut report) = core_report(problem, &inst, name, &cand, goal, 0.0) {
+        if let Some((cand, goals)) = steps::goal::fixed_candidate(&inst) {
+            let best = goals
+                .into_iter()
+                .filter_map(|goal| core_report(problem, &inst, name, &cand, goal, 0.0))
+                .reduce(|a, b| if better(&b, &a) { b } else { a });
+            if let Some(mut report) = best {
                 // Above the core's bound, the full bound (turns, the robots' detours) may be
                 // higher.
-                let core_bound = cand.step_bound.unwrap_or(0);
-                if report.steps() > core_bound {
+                if cand.step_bound.is_none_or(|b| report.steps() > b) {
                     if let Ok(full) = crate::plan::bound::step_bound(&inst, &cand.choice, 0.0) {
                         raise_bound(&mut report, full, problem.limits.step_rate_hz);
                     }

@@ -1,6 +1,7 @@
 //! Planted instances: a random short schedule inside the limits, simulated; its end positions
-//! become explicit fixed targets. They are exactly reachable by construction, so every pattern
-//! planner must reach them within 1e-6 mm of the file's targets.
+//! become explicit fixed targets. Some swarms repeat a separation, some may not turn. They are
+//! exactly reachable by construction, so every pattern planner must reach them within 1e-6 mm
+//! of the file's targets.
 //!
 //! `exact` must never be longer than the planted schedule. A dozen run in every `cargo test`;
 //! `MAGSWARM_PLANTED=300 cargo test --release -- --ignored planted` runs more and prints how
@@ -12,10 +13,21 @@ use magswarm::{plan, Point, Simulator, SwarmState};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-/// A planted problem file and the planted schedule's duration (s).
+/// A planted problem file and the planted schedule's duration (s): two to five robots, a
+/// third of them (and every five) with a separation repeated, a quarter with turns forbidden.
 fn planted(rng: &mut StdRng) -> Option<(String, f64)> {
-    let n = rng.gen_range(2..=4);
-    let seps = [3.0, 5.0, 7.0, 9.0];
+    let n = rng.gen_range(2..=5);
+    let mut seps = vec![3.0, 5.0, 7.0, 9.0];
+    seps.truncate(n.min(4));
+    if n == 5 || rng.gen_bool(1.0 / 3.0) {
+        // One separation twice: robots that never move relative to each other.
+        let twice = seps[rng.gen_range(0..seps.len())];
+        if seps.len() == n {
+            seps.pop();
+        }
+        seps.push(twice);
+    }
+    let turns = rng.gen_bool(0.75);
     let robots: Vec<magswarm::Robot> = (0..n)
         .map(|i| {
             let body = magswarm::Footprint {
@@ -26,7 +38,7 @@ fn planted(rng: &mut StdRng) -> Option<(String, f64)> {
         })
         .collect();
     let starts: Vec<Point> = (0..n)
-        .map(|i| Point::new(-36.0 + 24.0 * i as f64, rng.gen_range(-30.0..-10.0)))
+        .map(|i| Point::new(-36.0 + 18.0 * i as f64, rng.gen_range(-30.0..-10.0)))
         .collect();
     let (lo, hi) = (10.0, 40.0);
     let mut schedule = Schedule::new();
@@ -49,12 +61,13 @@ fn planted(rng: &mut StdRng) -> Option<(String, f64)> {
                 };
                 schedule.push(Primitive::Tumble { sense }, 0.5);
             }
-            _ => schedule.push(
+            _ if turns => schedule.push(
                 Primitive::Turn {
                     angle_deg: rng.gen_range(-90.0..90.0),
                 },
                 0.5,
             ),
+            _ => {}
         }
         if rng.gen_bool(0.25) {
             break;
@@ -95,7 +108,7 @@ fn planted(rng: &mut StdRng) -> Option<(String, f64)> {
         .map(|q| format!("[{:?}, {:?}]", q.x, q.y))
         .collect();
     toml += &format!(
-        "[targets]\npoints_mm = [{}]\n[limits]\nsweep_min_deg = {lo}\nsweep_max_deg = {hi}\nmin_distance_mm = 6\n",
+        "[targets]\npoints_mm = [{}]\n[limits]\nsweep_min_deg = {lo}\nsweep_max_deg = {hi}\nmin_distance_mm = 6\nturn_in_place = {turns}\n",
         points.join(", ")
     );
     Some((toml, schedule.duration_s()))

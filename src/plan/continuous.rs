@@ -121,8 +121,11 @@ impl Continuous {
 /// Why a continuous solve found nothing.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ContinuousFailure {
+    /// The convex program is infeasible: a proof, naming the constraints.
     Infeasible(String),
-    Solver(String),
+    /// Nothing found, with no proof that nothing exists: solver trouble, or linearised
+    /// distance cuts (a heuristic side for each pair) that together admit nothing.
+    Unproven(String),
 }
 
 /// Squared planned error below which a plan counts as exact (mm^2): the interior-point
@@ -586,7 +589,7 @@ impl Model<'_> {
         state: Linearisation,
     ) -> Result<(Continuous, Linearisation), ContinuousFailure> {
         self.solve_stage_within(stage, state, None)?
-            .ok_or_else(|| ContinuousFailure::Solver("cut off without a cutoff".into()))
+            .ok_or_else(|| ContinuousFailure::Unproven("cut off without a cutoff".into()))
     }
 
     /// [`Self::solve_stage`], or `None` when the first round's time already exceeds `cutoff`
@@ -630,18 +633,21 @@ impl Model<'_> {
             }
             match sol.status {
                 SolveStatus::Solved => {}
-                SolveStatus::Infeasible => {
-                    let why = if state.cuts.is_empty()
-                        && pending.is_empty()
-                        && state.scale_dir.is_none()
-                    {
-                        "the constraints (start region, workspace, pose bounds, targets) admit no solution".to_string()
-                    } else {
-                        "no solution found that keeps the minimum distance between robots at every station".to_string()
-                    };
-                    return Err(ContinuousFailure::Infeasible(why));
+                // Without cuts or a linearised radius the program is the convex relaxation
+                // itself: its infeasibility is a proof. With them it is not.
+                SolveStatus::Infeasible
+                    if state.cuts.is_empty() && pending.is_empty() && state.scale_dir.is_none() =>
+                {
+                    return Err(ContinuousFailure::Infeasible(
+                        "the constraints (start region, workspace, pose bounds, targets) admit no solution".to_string(),
+                    ));
                 }
-                _ => return Err(ContinuousFailure::Solver(sol.detail)),
+                SolveStatus::Infeasible => {
+                    return Err(ContinuousFailure::Unproven(
+                        "no solution found that keeps the minimum distance between robots at every station (the linearised distance cuts tried admit none)".to_string(),
+                    ));
+                }
+                _ => return Err(ContinuousFailure::Unproven(sol.detail)),
             }
             state.cuts.append(&mut pending);
             let mut out = self.extract(&sol.x, &v);
@@ -671,7 +677,7 @@ impl Model<'_> {
                 return Ok(Some((out, state)));
             }
         }
-        Err(ContinuousFailure::Infeasible(
+        Err(ContinuousFailure::Unproven(
             "the minimum distance between robots could not be kept after several linearisation rounds".into(),
         ))
     }
@@ -877,7 +883,7 @@ pub fn min_time(
     state: Linearisation,
 ) -> Result<Continuous, ContinuousFailure> {
     min_time_within(inst, choice, error_sq, state, None)?
-        .ok_or_else(|| ContinuousFailure::Solver("cut off without a cutoff".into()))
+        .ok_or_else(|| ContinuousFailure::Unproven("cut off without a cutoff".into()))
 }
 
 /// [`min_time`], or `None` when it is proven above `cutoff` (steps) by its first convex solve;
@@ -1463,7 +1469,7 @@ fn polish(inst: &Instance, choice: &Choice, out: &mut Continuous, fixed: &[usize
 pub fn solve(inst: &Instance, choice: &Choice) -> Result<Continuous, ContinuousFailure> {
     let (error_sq, state) = min_error(inst, choice)?;
     min_time_apart(inst, choice, error_sq, state, None)?
-        .ok_or_else(|| ContinuousFailure::Solver("cut off without a cutoff".into()))
+        .ok_or_else(|| ContinuousFailure::Unproven("cut off without a cutoff".into()))
 }
 
 /// Largest swarm whose time solves are tried again from the bound's sides for close starts

@@ -160,7 +160,7 @@ pub(crate) fn best_of(
     let (solved, pruned) = least;
     let mut errors = Vec::with_capacity(choices.len());
     let mut reason = None;
-    let mut solver_trouble: Option<String> = None;
+    let mut unproven: Option<String> = None;
     let mut cut = false;
     for (s, pruned) in solved.into_iter().zip(&pruned) {
         match s {
@@ -175,8 +175,8 @@ pub(crate) fn best_of(
                 reason.get_or_insert(why);
                 errors.push(None);
             }
-            Some(Err(ContinuousFailure::Solver(why))) => {
-                solver_trouble.get_or_insert(why);
+            Some(Err(ContinuousFailure::Unproven(why))) => {
+                unproven.get_or_insert(why);
                 errors.push(None);
             }
         }
@@ -197,10 +197,11 @@ pub(crate) fn best_of(
                 choices.len()
             )));
         }
-        // Infeasible only when every choice was certified so; solver trouble proves nothing.
-        if let Some(why) = solver_trouble {
+        // Infeasible only when every choice was certified so; solver trouble and cuts prove
+        // nothing.
+        if let Some(why) = unproven {
             return Err(PlanError::Failed(format!(
-                "the solver gave up on some choices ({why}) and found none feasible"
+                "no choice gave a feasible plan, and some without proof ({why})"
             )));
         }
         return Err(PlanError::Infeasible(
@@ -216,7 +217,7 @@ pub(crate) fn best_of(
     let mut best: Option<(Choice, Continuous)> = None;
     let mut convex = errors_convex;
     let mut time_reason: Option<String> = None;
-    let mut time_trouble: Option<String> = None;
+    let mut time_unproven: Option<String> = None;
     let mut ranked: Vec<(Choice, Continuous)> = Vec::new();
     // The least `keep + 1` times found, ascending.
     let mut kept: Vec<f64> = Vec::with_capacity(keep + 2);
@@ -267,8 +268,8 @@ pub(crate) fn best_of(
             Err(ContinuousFailure::Infeasible(why)) => {
                 time_reason.get_or_insert(why.clone());
             }
-            Err(ContinuousFailure::Solver(why)) => {
-                time_trouble.get_or_insert(why.clone());
+            Err(ContinuousFailure::Unproven(why)) => {
+                time_unproven.get_or_insert(why.clone());
             }
             Ok(_) => {}
         }
@@ -286,9 +287,9 @@ pub(crate) fn best_of(
             ranked.push((c.clone(), sol));
         }
     }
-    let (choice, sol) = best.ok_or_else(|| match time_trouble {
+    let (choice, sol) = best.ok_or_else(|| match time_unproven {
         Some(why) => PlanError::Failed(format!(
-            "the solver gave up on the least-error choices ({why})"
+            "no least-error choice gave a feasible plan, and some without proof ({why})"
         )),
         None => PlanError::Infeasible(
             time_reason.unwrap_or_else(|| "no discrete choice has a feasible plan".into()),
@@ -312,7 +313,7 @@ pub(crate) fn best_of(
         convex,
         runners_up: ranked,
         cut,
-        error_bound: (errors_convex && !cut && solver_trouble.is_none()).then_some(bound),
+        error_bound: (errors_convex && !cut && unproven.is_none()).then_some(bound),
         step_bound,
     })
 }

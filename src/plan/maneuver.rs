@@ -292,7 +292,7 @@ impl Planner for Maneuver {
                         }
                     }
                     Ok(None) => {}
-                    Err(ContinuousFailure::Infeasible(w) | ContinuousFailure::Solver(w)) => {
+                    Err(ContinuousFailure::Infeasible(w) | ContinuousFailure::Unproven(w)) => {
                         reason.get_or_insert(w);
                     }
                 }

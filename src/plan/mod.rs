@@ -80,7 +80,7 @@ impl From<continuous::ContinuousFailure> for PlanError {
     fn from(e: continuous::ContinuousFailure) -> Self {
         match e {
             continuous::ContinuousFailure::Infeasible(why) => PlanError::Infeasible(why),
-            continuous::ContinuousFailure::Solver(why) => PlanError::Failed(why),
+            continuous::ContinuousFailure::Unproven(why) => PlanError::Failed(why),
         }
     }
 }
@@ -353,6 +353,9 @@ pub fn precheck(inst: &Instance) -> Option<String> {
             inst.radius.max, inst.limits.min_distance_mm
         ));
     }
+    if let Some(why) = starts_too_close(inst) {
+        return Some(why);
+    }
     if let Some(crate::problem::StartRegion::Rectangle { min, max }) = inst.start_region {
         let designed = inst.slots.iter().filter(|s| s.start.is_none()).count();
         let r = inst.limits.min_distance_mm;
@@ -368,6 +371,30 @@ pub fn precheck(inst: &Instance) -> Option<String> {
                 max.y - min.y,
                 capacity.floor()
             ));
+        }
+    }
+    None
+}
+
+/// Two given starts closer than the minimum distance: every plan breaks it at its first
+/// station.
+fn starts_too_close(inst: &Instance) -> Option<String> {
+    let r = inst.limits.min_distance_mm;
+    let mut given: Vec<(&str, Point)> = inst
+        .slots
+        .iter()
+        .filter_map(|s| s.start.map(|p| (s.name.as_str(), p)))
+        .collect();
+    // Sorted by x, a pair closer than r is less than r apart in x.
+    given.sort_by(|a, b| a.1.x.total_cmp(&b.1.x));
+    for (k, &(name, p)) in given.iter().enumerate() {
+        for &(other, q) in given[k + 1..].iter().take_while(|(_, q)| q.x - p.x < r) {
+            let d = (q - p).norm();
+            if d < r * (1.0 - 1e-12) {
+                return Some(format!(
+                    "robots {name} and {other} start {d:.3} mm apart, closer than the minimum distance {r} mm"
+                ));
+            }
         }
     }
     None

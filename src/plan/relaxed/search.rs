@@ -29,7 +29,8 @@ pub(super) fn evaluate_against(
 pub(super) fn failure(inst: &Instance, choice: &Choice) -> String {
     match continuous::solve(inst, choice) {
         Err(
-            continuous::ContinuousFailure::Infeasible(w) | continuous::ContinuousFailure::Solver(w),
+            continuous::ContinuousFailure::Infeasible(w)
+            | continuous::ContinuousFailure::Unproven(w),
         ) => w,
         Ok(_) => "the rounded choice is feasible".into(),
     }

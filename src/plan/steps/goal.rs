@@ -53,9 +53,12 @@ pub fn least_squares(
 }
 
 /// The candidate of an instance that leaves nothing to choose: every robot and start given,
-/// explicit targets in fixed order, and (A, B) unique and reaching them exactly. Its step
-/// bound is the core's bound of that (A, B), which every plan must meet.
-pub fn fixed_candidate(inst: &Instance) -> Option<(Candidate, (Point, Point))> {
+/// explicit targets in fixed order, reached exactly by some (A, B). With (A, B) unique, that
+/// one goal, and the candidate's step bound is the core's bound of it, which every plan must
+/// meet. Where the robots' (s_i, t_i) are proportional (one separation and tumble length for
+/// all, a rigid group), only `s A + t B` is fixed: the goals are that family's ends, all by
+/// pivot steps and all by tumbles, and the candidate carries no bound of its own.
+pub fn fixed_candidate(inst: &Instance) -> Option<(Candidate, Vec<(Point, Point)>)> {
     if inst.assignment_free || !inst.obstacles.is_empty() || inst.formation_centre.is_some() {
         return None;
     }
@@ -70,22 +73,37 @@ pub fn fixed_candidate(inst: &Instance) -> Option<(Candidate, (Point, Point))> {
     let targets: Vec<Point> = (0..inst.n()).map(|k| inst.target(k, c, m)).collect();
     let seps: Vec<f64> = robots.iter().map(|r| r.primary_separation()).collect();
     let tumbles: Vec<f64> = robots.iter().map(|r| r.tumble_length).collect();
-    let ((a, b), unique) = least_squares(&seps, &tumbles, &starts, &targets, Default::default());
-    if !unique {
-        return None;
-    }
-    let exact = (0..inst.n()).all(|i| {
-        (starts[i] + seps[i] * a + tumbles[i] * b - targets[i]).norm()
-            <= crate::problem::EXACT_TOLERANCE_MM / 10.0
-    });
-    if !exact {
-        return None;
-    }
+    let reaches = |(a, b): (Point, Point)| {
+        (0..inst.n()).all(|i| {
+            (starts[i] + seps[i] * a + tumbles[i] * b - targets[i]).norm()
+                <= crate::problem::EXACT_TOLERANCE_MM / 10.0
+        })
+    };
+    let (goal, unique) = least_squares(&seps, &tumbles, &starts, &targets, Default::default());
+    let goals: Vec<(Point, Point)> = if unique {
+        vec![goal]
+    } else {
+        // The least-squares A with B = 0, and B with A = 0.
+        let fit = |w: &[f64]| {
+            let (num, den) = (0..inst.n()).fold((Point::zeros(), 0.0), |(p, q), i| {
+                (p + w[i] * (targets[i] - starts[i]), q + w[i] * w[i])
+            });
+            num / den.max(1e-300)
+        };
+        vec![
+            (fit(&seps), Point::zeros()),
+            (Point::zeros(), fit(&tumbles)),
+            goal,
+        ]
+    };
+    let goals: Vec<(Point, Point)> = goals.into_iter().filter(|&g| reaches(g)).collect();
+    let &(a, b) = goals.first()?;
     let n = inst.n();
     let sweeps = super::shape::Sweeps {
         min_deg: inst.limits.sweep_min_deg,
         max_deg: inst.limits.sweep_max_deg,
     };
+    let bound = unique.then(|| super::step_bound(a, b, &sweeps));
     let continuous = Continuous {
         legs: vec![Leg { walk: true, d: a }, Leg { walk: false, d: b }],
         starts,
@@ -102,14 +120,14 @@ pub fn fixed_candidate(inst: &Instance) -> Option<(Candidate, (Point, Point))> {
             leg_regions: None,
         },
         continuous,
-        step_bound: Some(super::step_bound(a, b, &sweeps)),
+        step_bound: bound,
         error_bound: Some(0.0),
         exhaustive: true,
         notes: Vec::new(),
         alternatives: Vec::new(),
         stop: Default::default(),
     };
-    Some((candidate, (a, b)))
+    Some((candidate, goals))
 }
 
 #[cfg(test)]
