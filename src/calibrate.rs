@@ -8,9 +8,10 @@
 //! and that model over `s_i`, `t_i`, `phi`, `ln k` and `o`, from the nominal values and the
 //! similarity that best maps the nominal model onto the sightings (closed form).
 
+use crate::geometry::rotate;
 use crate::geometry::Point;
 use crate::input::{PlanFile, Sighting};
-use crate::sim::{rotate, unit_motion, UnitState};
+use crate::sim::{unit_motion, UnitState};
 use argmin::core::{CostFunction, Error, Executor, Gradient, State};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::quasinewton::LBFGS;

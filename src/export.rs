@@ -361,6 +361,8 @@ pub struct SummaryRow {
     #[serde(serialize_with = "finite_opt")]
     pub min_robot_distance_mm: Option<f64>,
     pub reason: String,
+    /// The pipeline's passes that made the plan ([`crate::pipeline::Pass`]), joined by `+`.
+    pub pass: String,
 }
 
 impl SummaryRow {
@@ -392,6 +394,7 @@ impl SummaryRow {
             solve_ms: report.solve_ms,
             min_robot_distance_mm: v.and_then(|v| finite(v.min_pair_distance_mm)),
             reason: report.reason.clone().unwrap_or_default(),
+            pass: report.pass_label(),
         }
     }
 

@@ -157,8 +157,8 @@ impl Polygon {
 
 /// The corners of a `length` x `width` rectangle centred at `centre`, long side along `heading_deg`.
 pub fn rectangle(centre: Point, length: f64, width: f64, heading_deg: f64) -> Polygon {
-    let u = crate::sim::heading_vector(heading_deg) * (length / 2.0);
-    let v = crate::sim::heading_vector(heading_deg + 90.0) * (width / 2.0);
+    let u = heading_vector(heading_deg) * (length / 2.0);
+    let v = heading_vector(heading_deg + 90.0) * (width / 2.0);
     Polygon::new(vec![
         centre + u + v,
         centre - u + v,
@@ -284,6 +284,18 @@ pub(crate) fn close_pairs(
             }
         }
     }
+}
+
+/// Unit vector u(phi) of a heading in degrees.
+pub fn heading_vector(heading_deg: f64) -> Point {
+    let (s, c) = heading_deg.to_radians().sin_cos();
+    Point::new(c, s)
+}
+
+/// Rotate `v` counter-clockwise by `angle_deg`.
+pub fn rotate(v: Point, angle_deg: f64) -> Point {
+    let (s, c) = angle_deg.to_radians().sin_cos();
+    Point::new(c * v.x - s * v.y, s * v.x + c * v.y)
 }
 
 #[cfg(test)]

@@ -136,7 +136,7 @@ impl Shape {
             .map(|k| {
                 centre
                     + radius
-                        * crate::sim::heading_vector(
+                        * crate::geometry::heading_vector(
                             90.0 + rotation_deg + 360.0 * k as f64 / n as f64,
                         )
             })

@@ -8,7 +8,7 @@ use crate::motion::{Primitive, Schedule};
 use crate::robot::{PivotMode, Robot};
 use thiserror::Error;
 
-use crate::geometry::Point;
+use crate::geometry::{heading_vector, rotate, Point};
 
 pub mod slip;
 
@@ -24,18 +24,6 @@ pub enum SimError {
     StateSize { given: usize, expected: usize },
     #[error("samples per step must be at least 1")]
     NoSamples,
-}
-
-/// Unit vector u(phi) of a heading in degrees.
-pub fn heading_vector(heading_deg: f64) -> Point {
-    let (s, c) = heading_deg.to_radians().sin_cos();
-    Point::new(c, s)
-}
-
-/// Rotate `v` counter-clockwise by `angle_deg`.
-pub fn rotate(v: Point, angle_deg: f64) -> Point {
-    let (s, c) = angle_deg.to_radians().sin_cos();
-    Point::new(c * v.x - s * v.y, s * v.x + c * v.y)
 }
 
 /// What a primitive, executed up to `fraction` in [0, 1] from heading `heading_deg`, does to a

@@ -230,8 +230,9 @@ fn mutate(rng: &mut StdRng, text: &str) -> String {
 /// Every number in the CSV files below `dir` is finite (columns that hold names or words are
 /// left out).
 fn csvs_are_finite(dir: &Path) -> Result<usize, String> {
-    const WORDS: [&str; 9] = [
+    const WORDS: [&str; 10] = [
         "expected",
+        "pass",
         "problem",
         "planner",
         "status",

@@ -2,10 +2,11 @@
 
 use magswarm::closed_form::{paper_eq34, straight_path, CirclePath, TrianglePath};
 use magswarm::controllability::{input_matrix, rank, swarm_rank};
+use magswarm::geometry::rotate;
 use magswarm::geometry::Point;
 use magswarm::motion::{PivotEnd, Primitive, Schedule, TumbleSense};
 use magswarm::robot::{Design, Footprint, Robot};
-use magswarm::sim::{rotate, Simulator, SwarmState, UnitState};
+use magswarm::sim::{Simulator, SwarmState, UnitState};
 
 const TOL: f64 = 1e-6;
 

@@ -32,6 +32,7 @@ fn check_solved(r: &Report, file: &str) {
             .join(file),
     )
     .unwrap();
+    assert_names_its_passes(r);
     let lim = problem.limits;
     for step in &plan.schedule.steps {
         if let Primitive::Pivot { sweep_deg, .. } = step.primitive {
@@ -840,6 +841,22 @@ fn the_peer_pairs_are_solved_exactly_within_a_sixth_of_their_bound() {
             assert!(lb <= r.duration_s() + 1e-9, "{file:?} [{name}]");
             let gap = r.gap.expect("a gap");
             assert!(gap <= 1.0 / 6.0, "{file:?} [{name}]: gap {gap}");
+            assert_names_its_passes(&r);
         }
     }
+}
+
+/// A verified plan names the one pass it came from, and its passes in the pipeline's order.
+fn assert_names_its_passes(r: &pipeline::Report) {
+    use pipeline::Pass;
+    let sources = [Pass::Core, Pass::Choice, Pass::RunnerUp, Pass::Variant];
+    let from = r.passes.iter().filter(|p| sources.contains(p)).count();
+    assert_eq!(from, 1, "{}: {:?}", r.problem, r.passes);
+    assert!(
+        r.passes.windows(2).all(|w| w[0] < w[1]),
+        "{}: {:?}",
+        r.problem,
+        r.passes
+    );
+    assert!(!r.pass_label().is_empty());
 }

@@ -115,6 +115,54 @@ fn against_best(r: &RunRow) -> String {
     )
 }
 
+/// Per pass of the pipeline and planner, the verified plans it helped make, once per problem
+/// and planner (repeated runs make the same plan); every pass is listed, so one that made
+/// none shows 0.
+fn passes(out: &mut String, rows: &[RunRow]) {
+    let mut planners: Vec<&str> = Vec::new();
+    for r in rows {
+        if !planners.contains(&r.planner.as_str()) {
+            planners.push(&r.planner);
+        }
+    }
+    let mut seen = HashSet::new();
+    let mut made: BTreeMap<(&str, &str), usize> = BTreeMap::new();
+    for r in rows.iter().filter(|r| r.solved) {
+        if !seen.insert((r.problem.as_str(), r.planner.as_str())) {
+            continue;
+        }
+        for pass in r.pass.split('+').filter(|p| !p.is_empty()) {
+            *made.entry((pass, r.planner.as_str())).or_default() += 1;
+        }
+    }
+    let _ = writeln!(
+        out,
+        "## Passes that made the plans
+"
+    );
+    let _ = writeln!(
+        out,
+        "Verified plans (once per problem and planner) each pass of the pipeline helped make: \
+         where the plan came from, then what changed it (a pass is named only where it changed \
+         the plan; ties keep the earlier).\n"
+    );
+    let _ = writeln!(out, "| pass | {} |", planners.join(" | "));
+    let _ = writeln!(out, "|---|{}", "---:|".repeat(planners.len()));
+    for pass in crate::pipeline::Pass::ALL {
+        let cells: Vec<String> = planners
+            .iter()
+            .map(|p| {
+                made.get(&(pass.as_str(), p))
+                    .copied()
+                    .unwrap_or(0)
+                    .to_string()
+            })
+            .collect();
+        let _ = writeln!(out, "| {} | {} |", pass.as_str(), cells.join(" | "));
+    }
+    let _ = writeln!(out);
+}
+
 /// The Markdown summary: the aggregate tables, what failed verification and why, and notes.
 pub fn markdown(rows: &[RunRow], aggs: &[Aggregate], meta: &Meta) -> String {
     let mut out = String::new();
@@ -262,6 +310,7 @@ pub fn markdown(rows: &[RunRow], aggs: &[Aggregate], meta: &Meta) -> String {
         }
         let _ = writeln!(out);
     }
+    passes(&mut out, rows);
     // The largest gaps of the planners that are not the leader baseline, once per problem and
     // planner.
     let mut seen = HashSet::new();

@@ -129,6 +129,9 @@ pub struct RunRow {
     /// joined by `+`); empty when none was broken or nothing was simulated.
     pub violations: String,
     pub reason: String,
+    /// The pipeline's passes that made the plan ([`crate::pipeline::Pass`]), joined by `+`.
+    #[serde(default)]
+    pub pass: String,
 }
 
 impl RunRow {
@@ -159,6 +162,7 @@ impl RunRow {
             gap: None,
             violations: String::new(),
             reason,
+            pass: String::new(),
         }
     }
 
@@ -217,6 +221,7 @@ impl RunRow {
         row.lower_bound_s = report.lower_bound_s;
         row.bound_gap = report.gap;
         row.optimal = report.optimal;
+        row.pass = report.pass_label();
         row
     }
 

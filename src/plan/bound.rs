@@ -31,13 +31,14 @@
 //! the annulus, so the least bound over the sectors is valid.
 
 use super::choices;
-use super::continuous::{min_radius, pose_bounds, start_in_region, Choice, EXACT_ERROR_SQ};
+use super::choices::Choice;
 use super::detour;
 use super::instance::Instance;
+use super::pose::{min_radius, pose_bounds, start_in_region, EXACT_ERROR_SQ};
 use super::turn_free::{Support, TurnFree};
+use crate::geometry::heading_vector;
 use crate::geometry::Point;
 use crate::problem::StartRegion;
-use crate::sim::heading_vector;
 use crate::solver::{Linear, Program, SolveStatus};
 use rayon::prelude::*;
 
@@ -1357,7 +1358,7 @@ mod tests {
             "hexagon.toml",
         ] {
             let inst = instance(file);
-            let (choices, whole) = crate::plan::exact::all_choices(&inst, 5_000);
+            let (choices, whole) = crate::plan::enumeration::all_choices(&inst, 5_000);
             assert!(whole, "{file}");
             let choices: Vec<&Choice> = choices.iter().collect();
             let values = relaxed_values(&inst, &choices, 0.0);
@@ -1407,7 +1408,7 @@ min_distance_mm = 11
     #[test]
     fn designed_starts_kept_apart_raise_the_bound_to_the_least_a_that_parts_them() {
         let inst = designed_pair();
-        let (choices, _) = crate::plan::exact::all_choices(&inst, 10);
+        let (choices, _) = crate::plan::enumeration::all_choices(&inst, 10);
         let part = Part {
             choice: &choices[0],
             sector: None,
@@ -1447,7 +1448,7 @@ min_distance_mm = 11
     #[test]
     fn lazily_solved_bounds_give_the_same_duration_bound() {
         let inst = instance("pentagon.toml");
-        let (choices, _) = crate::plan::exact::all_choices(&inst, 5_000);
+        let (choices, _) = crate::plan::enumeration::all_choices(&inst, 5_000);
         let choices: Vec<&Choice> = choices.iter().collect();
         let eager = least_step_bound(&inst, &choices, 0.0, None).unwrap();
         let lazy = RelaxedValues::new(&inst, &choices, 0.0);
@@ -1478,7 +1479,7 @@ min_distance_mm = 11
     }
 
     fn least_over_choices(inst: &Instance) -> usize {
-        let (choices, whole) = crate::plan::exact::all_choices(inst, 100);
+        let (choices, whole) = crate::plan::enumeration::all_choices(inst, 100);
         assert!(whole);
         let choices: Vec<&Choice> = choices.iter().collect();
         least_step_bound(inst, &choices, 0.0, None)

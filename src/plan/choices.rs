@@ -1,8 +1,18 @@
 //! The discrete part: which robot kind fills each open slot, which vertex each slot takes.
 
-use super::continuous::Choice;
 use super::instance::Instance;
+use super::regions::LegRegion;
 use crate::robot::Robot;
+
+/// The discrete choices: the robot in each slot and the vertex each slot takes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Choice {
+    pub robots: Vec<Robot>,
+    pub vertex_of: Vec<usize>,
+    /// A free region per leg holding both of its end stations (obstacle problems); `None`
+    /// when the workspace is clear.
+    pub leg_regions: Option<Vec<LegRegion>>,
+}
 
 /// Whether the slots are interchangeable: no given robot, no given start. Then only which kind
 /// stands at which vertex matters, and slot k takes vertex k.

@@ -10,23 +10,15 @@
 //! constraints (pairwise distances at the stations, a lower bound on the scale under free
 //! rotation) are linearised at the previous solution and re-solved, a few rounds.
 
+use super::choices::Choice;
 use super::instance::Instance;
-use super::regions::{Axis, LegRegion};
+use super::pose::{min_radius, pose_bounds, start_in_region, EXACT_ERROR_SQ};
+use super::regions::Axis;
+use crate::geometry::heading_vector;
 use crate::geometry::Point;
 use crate::problem::StartRegion;
 use crate::robot::Robot;
-use crate::sim::heading_vector;
 use crate::solver::{Linear, Program, SolveStatus};
-
-/// The discrete choices: the robot in each slot and the vertex each slot takes.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Choice {
-    pub robots: Vec<Robot>,
-    pub vertex_of: Vec<usize>,
-    /// A free region per leg holding both of its end stations (obstacle problems); `None`
-    /// when the workspace is clear.
-    pub leg_regions: Option<Vec<LegRegion>>,
-}
 
 /// One leg of the motion: a pivot walk adding `d` to A, or tumbles adding `d` to B.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,8 +120,6 @@ pub enum ContinuousFailure {
     Unproven(String),
 }
 
-/// Squared planned error below which a plan counts as exact (mm^2): the interior-point
-/// solver's own accuracy; the polish step then removes the residual.
 /// Rounds of linearised distance cuts (solve, cut the pairs that came too close, solve again).
 const MAX_CUT_ROUNDS: usize = 10;
 /// Turns (deg) tried for new cuts when the cuts at the pairs' current directions make the
@@ -142,8 +132,6 @@ pub fn better(a: &Continuous, b: &Continuous) -> bool {
     a.error_sq < b.error_sq - tol
         || (a.error_sq <= b.error_sq + tol && a.time_steps < b.time_steps - 1e-9)
 }
-
-pub const EXACT_ERROR_SQ: f64 = 1e-9;
 
 struct Vars {
     /// Per leg: index of its 2-vector and of its norm bound.
@@ -620,7 +608,7 @@ impl Model<'_> {
                     let turned: Vec<Cut> = pending
                         .iter()
                         .map(|c| Cut {
-                            normal: crate::sim::rotate(c.normal, angle),
+                            normal: crate::geometry::rotate(c.normal, angle),
                             ..*c
                         })
                         .collect();
@@ -681,70 +669,6 @@ impl Model<'_> {
             "the minimum distance between robots could not be kept after several linearisation rounds".into(),
         ))
     }
-}
-
-/// A designed start `(x[px], x[py])` inside the start region and the box `[lo, hi]` (the
-/// workspace shrunk by the robot's margin).
-pub(crate) fn start_in_region(
-    prog: &mut Program,
-    region: StartRegion,
-    px: usize,
-    py: usize,
-    lo: Point,
-    hi: Point,
-) {
-    match region {
-        StartRegion::Rectangle { min, max } => {
-            prog.bound(px, min.x.max(lo.x), max.x.min(hi.x));
-            prog.bound(py, min.y.max(lo.y), max.y.min(hi.y));
-        }
-        StartRegion::Segment { from, to } => {
-            let d = to - from;
-            let nrm = Point::new(-d.y, d.x);
-            prog.eq(lin(&[(px, nrm.x), (py, nrm.y)]), nrm.dot(&from));
-            prog.bound_expr(lin(&[(px, d.x), (py, d.y)]), d.dot(&from), d.dot(&to));
-        }
-    }
-}
-
-/// Smallest scale of the pattern: the problem's, and enough for the minimum distance between
-/// vertices.
-/// The convex part of the pose bounds on the pose vector `m` (variables `m`, `m + 1`): a fixed
-/// rotation pins its direction and bounds its length to [least radius, largest radius]; a free
-/// one keeps it in the disc of the largest radius and, when the rotation range is under 180
-/// degrees, in its wedge. The least radius of a free rotation (non-convex) is left out.
-pub fn pose_bounds(inst: &Instance, prog: &mut Program, m: usize) {
-    let rot = inst.rotation_deg;
-    if rot.is_fixed() {
-        let u = heading_vector(rot.min);
-        prog.eq(vec![(m, -u.y), (m + 1, u.x)], 0.0);
-        prog.bound_expr(
-            vec![(m, u.x), (m + 1, u.y)],
-            min_radius(inst),
-            inst.radius.max,
-        );
-    } else {
-        prog.norm_le(
-            (Vec::new(), inst.radius.max),
-            vec![(vec![(m, 1.0)], 0.0), (vec![(m + 1, 1.0)], 0.0)],
-        );
-        if rot.max - rot.min < 180.0 {
-            let (u1, u2) = (heading_vector(rot.min), heading_vector(rot.max));
-            // cross(u1, m) >= 0 and cross(m, u2) >= 0.
-            prog.ge(vec![(m, -u1.y), (m + 1, u1.x)], 0.0);
-            prog.ge(vec![(m, u2.y), (m + 1, -u2.x)], 0.0);
-        }
-    }
-}
-
-pub fn min_radius(inst: &Instance) -> f64 {
-    let spacing = inst.min_vertex_spacing();
-    let by_distance = if spacing.is_finite() && spacing > 0.0 {
-        inst.limits.min_distance_mm / spacing
-    } else {
-        0.0
-    };
-    inst.radius.min.max(by_distance)
 }
 
 /// Least squared pattern error for `choice` (mm^2; zero when the starts are all designed) and
@@ -1044,10 +968,10 @@ fn variants_in(
     // robots: its steps swing the heading to either side of its normal by half its sweep.
     let walk_end = |d: Point| -> [Point; 2] {
         let half = walk_half(d);
-        let normal = crate::sim::rotate(d / d.norm(), 90.0);
+        let normal = crate::geometry::rotate(d / d.norm(), 90.0);
         [
-            crate::sim::rotate(normal, half),
-            crate::sim::rotate(normal, -half),
+            crate::geometry::rotate(normal, half),
+            crate::geometry::rotate(normal, -half),
         ]
     };
     // The closest to `along` of the unit vectors `lines`, either sense.
@@ -1116,9 +1040,11 @@ fn variants_in(
                     // The first walk starts from the initial heading line (tumbles before
                     // it, aimed, keep it): it goes across it, half a sweep off.
                     if walk_side != 0.0 && before.is_none() {
-                        let normal =
-                            crate::sim::rotate(crate::sim::heading_vector(inst.heading_deg), 90.0);
-                        let line = crate::sim::rotate(normal, walk_side * walk_half(leg.d));
+                        let normal = crate::geometry::rotate(
+                            crate::geometry::heading_vector(inst.heading_deg),
+                            90.0,
+                        );
+                        let line = crate::geometry::rotate(normal, walk_side * walk_half(leg.d));
                         fixed.push((k, LegRule::Along(nearest_of(vec![line], leg.d / len))));
                     }
                     before = Some(leg.d);
@@ -1137,7 +1063,7 @@ fn variants_in(
                     break;
                 }
                 let turn = (len / len.ceil()).acos().to_degrees();
-                let dir = crate::sim::rotate(along, side * turn);
+                let dir = crate::geometry::rotate(along, side * turn);
                 fixed.push((k, LegRule::Fixed(dir * len.ceil())));
                 along_line.push((k, LegRule::Fixed(along * len.ceil())));
                 continue;
@@ -1145,7 +1071,7 @@ fn variants_in(
             let dir = if aimed {
                 let lines = match before {
                     Some(walk) => walk_end(walk).to_vec(),
-                    None => vec![crate::sim::heading_vector(inst.heading_deg)],
+                    None => vec![crate::geometry::heading_vector(inst.heading_deg)],
                 };
                 nearest_of(lines, along)
             } else {
@@ -1221,7 +1147,7 @@ fn tilted_in_balance(legs: &[Leg], noise: f64) -> Vec<Vec<(usize, LegRule)>> {
     }
     let b: Point = tumbling.iter().map(|&k| legs[k].d).sum();
     let u = b / b.norm();
-    let across = crate::sim::rotate(u, 90.0);
+    let across = crate::geometry::rotate(u, 90.0);
     let along: Vec<f64> = tumbling.iter().map(|&k| legs[k].d.dot(&u)).collect();
     let whole: Vec<f64> = tumbling
         .iter()
@@ -1568,7 +1494,7 @@ mod tests {
     fn tumble_legs_made_whole_in_balance_keep_their_sum() {
         // order_change's legs, and the same turned off the axes.
         for turn in [0.0, 30.0, -115.0] {
-            let at = |x: f64, y: f64| crate::sim::rotate(Point::new(x, y), turn);
+            let at = |x: f64, y: f64| crate::geometry::rotate(Point::new(x, y), turn);
             let legs = [
                 leg(false, at(3.951, 0.0)),
                 leg(true, at(-12.1, -3.7)),

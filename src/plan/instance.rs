@@ -1,12 +1,12 @@
 //! A problem lowered for planning: unit pattern, pose bounds, slots, kinds, limits.
 
+use crate::geometry::heading_vector;
 use crate::geometry::Point;
 use crate::problem::{
     Assignment, Interval, InventoryItem, Limits, Obstacle, Problem, Region2, RobotSlot,
     StartRegion, Targets, Workspace,
 };
 use crate::robot::Robot;
-use crate::sim::heading_vector;
 
 /// Largest swarm whose conic programs go to Clarabel as they are built; larger ones are
 /// presolved ([`crate::solver::SolverSettings::presolve`]): given starts substituted, and of
@@ -262,8 +262,8 @@ impl Instance {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::rotate;
     use crate::robot::Design;
-    use crate::sim::rotate;
 
     #[test]
     fn a_pivot_step_from_rest_dips_no_farther_than_its_room_and_that_far() {

@@ -10,7 +10,8 @@
 //! vertex k. What the baseline misses it reports as error or failure, honestly.
 
 use super::choices::robot_of_kind;
-use super::continuous::{Choice, Continuous, Leg};
+use super::choices::Choice;
+use super::continuous::{Continuous, Leg};
 use super::instance::Instance;
 use super::{Candidate, PlanError, Planner};
 use crate::geometry::Point;

@@ -8,9 +8,11 @@
 //! least time; the best chain wins. Robot choices (separations, assignment), where the problem
 //! leaves any, come from the `relaxed` planner.
 
+use super::choices::Choice;
 use super::choices::{self, assignment_is_free, open_slots};
-use super::continuous::{self, Choice, Continuous, ContinuousFailure, LEG_KINDS};
+use super::continuous::{self, Continuous, ContinuousFailure, LEG_KINDS};
 use super::instance::Instance;
+use super::pose;
 use super::regions::{self, Box2, LegRegion};
 use super::relaxed::Relaxed;
 use super::{Candidate, PlanError, Planner};
@@ -32,37 +34,17 @@ impl Default for Maneuver {
     }
 }
 
+/// Most box chains solved by default.
+pub const MAX_CHAINS: usize = 400;
+
 impl Maneuver {
     /// Around the obstacles, with the discrete choices of `inner` (which plans without them).
     pub fn around(inner: impl Planner + 'static) -> Maneuver {
         Maneuver {
-            max_chains: 400,
+            max_chains: MAX_CHAINS,
             inner: Box::new(inner),
         }
     }
-}
-
-/// Whether `planner`, which plans obstacle problems with a maneuver planner around itself
-/// (relaxed, exact), returns the default maneuver planner's plan on `problem` by
-/// construction: with obstacles and no discrete choice left (given separations, fixed
-/// assignment) a maneuver planner never consults its inner planner, and the pipeline's
-/// settings of the two (shortened plans, whole-step variants) agree for this swarm. The
-/// swarm's size when it does.
-pub(crate) fn plans_as_maneuver(
-    planner: &dyn Planner,
-    problem: &crate::problem::Problem,
-) -> Option<usize> {
-    if problem.obstacles.is_empty() {
-        return None;
-    }
-    let inst = Instance::new(problem);
-    if !open_slots(&inst).is_empty() || assignment_is_free(&inst) {
-        return None;
-    }
-    let (maneuver, n) = (Maneuver::default(), inst.n());
-    let small = |p: &dyn Planner| p.whole_step_variants().map(|k| n <= k);
-    (planner.shortened(n) == maneuver.shortened(n) && small(planner) == small(&maneuver))
-        .then_some(n)
 }
 
 /// Every simple chain of overlapping boxes from `from`, at most `len` long.
@@ -190,168 +172,178 @@ impl Planner for Maneuver {
             plan.notes.insert(0, note);
             return Ok(plan);
         }
-        let n = inst.n();
-        // The discrete choices, made without the obstacles.
-        let inner = if open_slots(inst).is_empty() && !assignment_is_free(inst) {
-            None
-        } else {
-            let mut clear = inst.clone();
-            clear.obstacles.clear();
-            Some(self.inner.plan(&clear)?)
-        };
-        let base = match &inner {
-            Some(c) => c.choice.clone(),
-            None => choices::choice(inst, &[], (0..n).collect()),
-        };
-        let margins: Vec<f64> = base.robots.iter().map(|r| inst.margin(r)).collect();
-        let footprints: Vec<Footprint> = base.robots.iter().map(|r| r.footprint).collect();
-        let clearance = inst.limits.obstacle_clearance_mm;
-        let mut usable: Vec<LegRegion> = Vec::new();
-        let mut narrow: Vec<Box2> = Vec::new();
-        for b in regions::free_boxes(&inst.workspace, &inst.obstacles, clearance) {
-            match LegRegion::classify(b, &footprints, &margins) {
-                Some(r) => usable.push(r),
-                None => narrow.push(b),
-            }
+        plan_around(self.inner.as_ref(), inst, self.max_chains)
+    }
+}
+
+/// The plan of an obstacle problem: the discrete choices of `inner` made without the
+/// obstacles, then the best of up to `max_chains` chains of free regions.
+pub fn plan_around(
+    inner: &dyn Planner,
+    inst: &Instance,
+    max_chains: usize,
+) -> Result<Candidate, PlanError> {
+    let n = inst.n();
+    // The discrete choices, made without the obstacles.
+    let inner = if open_slots(inst).is_empty() && !assignment_is_free(inst) {
+        None
+    } else {
+        let mut clear = inst.clone();
+        clear.obstacles.clear();
+        Some(inner.plan(&clear)?)
+    };
+    let base = match &inner {
+        Some(c) => c.choice.clone(),
+        None => choices::choice(inst, &[], (0..n).collect()),
+    };
+    let margins: Vec<f64> = base.robots.iter().map(|r| inst.margin(r)).collect();
+    let footprints: Vec<Footprint> = base.robots.iter().map(|r| r.footprint).collect();
+    let clearance = inst.limits.obstacle_clearance_mm;
+    let mut usable: Vec<LegRegion> = Vec::new();
+    let mut narrow: Vec<Box2> = Vec::new();
+    for b in regions::free_boxes(&inst.workspace, &inst.obstacles, clearance) {
+        match LegRegion::classify(b, &footprints, &margins) {
+            Some(r) => usable.push(r),
+            None => narrow.push(b),
         }
-        let centre_boxes = |r: &LegRegion| -> Vec<Option<Box2>> {
-            footprints
-                .iter()
-                .zip(&margins)
-                .map(|(&f, &m)| r.centre_box(f, m))
-                .collect()
-        };
-        let boxes: Vec<Vec<Option<Box2>>> = usable.iter().map(centre_boxes).collect();
-        // Regions meet when every robot's station can lie in both; two passages only through
-        // an open region, where the robots can turn.
-        let adj: Vec<Vec<usize>> = (0..usable.len())
-            .map(|i| {
-                (0..usable.len())
-                    .filter(|&j| j != i)
-                    .filter(|&j| usable[i].passage.is_none() || usable[j].passage.is_none())
-                    .filter(|&j| {
-                        boxes[i].iter().zip(&boxes[j]).all(|(a, b)| {
-                            matches!((a, b), (Some(a), Some(b)) if a.intersection(b).is_some())
-                        })
-                    })
-                    .collect()
-            })
-            .collect();
-        // Chains start in an open region holding every given start (any open region when
-        // starts are designed).
-        let holds_starts = |k: usize| {
-            usable[k].passage.is_none()
-                && inst.slots.iter().zip(&boxes[k]).all(|(s, b)| {
-                    s.start
-                        .is_none_or(|p| b.is_some_and(|b| b.contains(p, 1e-9)))
-                })
-        };
-        let mut all_chains = Vec::new();
-        for k in (0..usable.len()).filter(|&k| holds_starts(k)) {
-            chains(&adj, k, LEG_KINDS.len(), &mut all_chains);
-        }
-        if all_chains.is_empty() {
-            return Err(PlanError::Failed(format!(
-                "no obstacle-free region holds the starts with room for the footprints to turn ({} mm from every obstacle)",
-                clearance
-            )));
-        }
-        // Shorter chains first: fewer regions, fewer legs that must bend.
-        all_chains.sort_by_key(|c| c.len());
-        let mut best: Option<(Choice, Continuous)> = None;
-        let mut tried = 0;
-        let mut reason = None;
-        'search: for chain in &all_chains {
-            // Once a chain works, longer chains only add bends.
-            if best.as_ref().is_some_and(|(c, s)| {
-                s.error_sq == 0.0
-                    && c.leg_regions
-                        .as_ref()
-                        .is_some_and(|r| distinct(r) < chain.len())
-            }) {
-                break;
-            }
-            for map in leg_maps(chain.len()) {
-                if tried >= self.max_chains {
-                    break 'search;
-                }
-                tried += 1;
-                let choice = Choice {
-                    leg_regions: Some(map.iter().map(|&k| usable[chain[k]]).collect()),
-                    ..base.clone()
-                };
-                // Past the best so far, a chain's time solve stops at its first round.
-                let solved = match &best {
-                    Some((_, incumbent)) => continuous::solve_against(inst, &choice, incumbent),
-                    None => continuous::solve(inst, &choice).map(Some),
-                };
-                match solved {
-                    Ok(Some(sol)) => {
-                        if best.as_ref().is_none_or(|(_, b)| better(&sol, b)) {
-                            best = Some((choice, sol));
-                        }
-                    }
-                    Ok(None) => {}
-                    Err(ContinuousFailure::Infeasible(w) | ContinuousFailure::Unproven(w)) => {
-                        reason.get_or_insert(w);
-                    }
-                }
-            }
-        }
-        let narrowest = narrow
+    }
+    let centre_boxes = |r: &LegRegion| -> Vec<Option<Box2>> {
+        footprints
             .iter()
-            .map(|b| b.width() + 2.0 * clearance)
-            .fold(None, |m: Option<f64>, w| Some(m.map_or(w, |m| m.min(w))));
-        let what_was_tried = |outcome: &str| {
-            let mut why = format!("{outcome} ({tried} chains of free regions tried");
-            if let Some(w) = narrowest {
-                why += &format!(
-                    "; the narrowest free passage, {w:.1} mm wide, is too narrow for the footprints"
-                );
+            .zip(&margins)
+            .map(|(&f, &m)| r.centre_box(f, m))
+            .collect()
+    };
+    let boxes: Vec<Vec<Option<Box2>>> = usable.iter().map(centre_boxes).collect();
+    // Regions meet when every robot's station can lie in both; two passages only through
+    // an open region, where the robots can turn.
+    let adj: Vec<Vec<usize>> = (0..usable.len())
+        .map(|i| {
+            (0..usable.len())
+                .filter(|&j| j != i)
+                .filter(|&j| usable[i].passage.is_none() || usable[j].passage.is_none())
+                .filter(|&j| {
+                    boxes[i].iter().zip(&boxes[j]).all(|(a, b)| {
+                        matches!((a, b), (Some(a), Some(b)) if a.intersection(b).is_some())
+                    })
+                })
+                .collect()
+        })
+        .collect();
+    // Chains start in an open region holding every given start (any open region when
+    // starts are designed).
+    let holds_starts = |k: usize| {
+        usable[k].passage.is_none()
+            && inst.slots.iter().zip(&boxes[k]).all(|(s, b)| {
+                s.start
+                    .is_none_or(|p| b.is_some_and(|b| b.contains(p, 1e-9)))
+            })
+    };
+    let mut all_chains = Vec::new();
+    for k in (0..usable.len()).filter(|&k| holds_starts(k)) {
+        chains(&adj, k, LEG_KINDS.len(), &mut all_chains);
+    }
+    if all_chains.is_empty() {
+        return Err(PlanError::Failed(format!(
+            "no obstacle-free region holds the starts with room for the footprints to turn ({} mm from every obstacle)",
+            clearance
+        )));
+    }
+    // Shorter chains first: fewer regions, fewer legs that must bend.
+    all_chains.sort_by_key(|c| c.len());
+    let mut best: Option<(Choice, Continuous)> = None;
+    let mut tried = 0;
+    let mut reason = None;
+    'search: for chain in &all_chains {
+        // Once a chain works, longer chains only add bends.
+        if best.as_ref().is_some_and(|(c, s)| {
+            s.error_sq == 0.0
+                && c.leg_regions
+                    .as_ref()
+                    .is_some_and(|r| distinct(r) < chain.len())
+        }) {
+            break;
+        }
+        for map in leg_maps(chain.len()) {
+            if tried >= max_chains {
+                break 'search;
             }
-            if let Some(r) = &reason {
-                why += &format!("; {r}");
+            tried += 1;
+            let choice = Choice {
+                leg_regions: Some(map.iter().map(|&k| usable[chain[k]]).collect()),
+                ..base.clone()
+            };
+            // Past the best so far, a chain's time solve stops at its first round.
+            let solved = match &best {
+                Some((_, incumbent)) => continuous::solve_against(inst, &choice, incumbent),
+                None => continuous::solve(inst, &choice).map(Some),
+            };
+            match solved {
+                Ok(Some(sol)) => {
+                    if best.as_ref().is_none_or(|(_, b)| better(&sol, b)) {
+                        best = Some((choice, sol));
+                    }
+                }
+                Ok(None) => {}
+                Err(ContinuousFailure::Infeasible(w) | ContinuousFailure::Unproven(w)) => {
+                    reason.get_or_insert(w);
+                }
             }
-            why + ")"
-        };
-        let Some((choice, sol)) = best else {
+        }
+    }
+    let narrowest = narrow
+        .iter()
+        .map(|b| b.width() + 2.0 * clearance)
+        .fold(None, |m: Option<f64>, w| Some(m.map_or(w, |m| m.min(w))));
+    let what_was_tried = |outcome: &str| {
+        let mut why = format!("{outcome} ({tried} chains of free regions tried");
+        if let Some(w) = narrowest {
+            why += &format!(
+                "; the narrowest free passage, {w:.1} mm wide, is too narrow for the footprints"
+            );
+        }
+        if let Some(r) = &reason {
+            why += &format!("; {r}");
+        }
+        why + ")"
+    };
+    let Some((choice, sol)) = best else {
+        if let Some(why) = cut_off(inst, &base) {
+            return Err(PlanError::Infeasible(why));
+        }
+        return Err(PlanError::Failed(what_was_tried(
+            "no chain of obstacle-free regions joins the starts to the targets",
+        )));
+    };
+    if sol.error_sq > pose::EXACT_ERROR_SQ {
+        // Out of exact reach only because of the obstacles: no plan, and say why.
+        let free = continuous::solve(inst, &base).ok();
+        if free.is_some_and(|f| f.error_sq <= pose::EXACT_ERROR_SQ) {
             if let Some(why) = cut_off(inst, &base) {
                 return Err(PlanError::Infeasible(why));
             }
-            return Err(PlanError::Failed(what_was_tried(
-                "no chain of obstacle-free regions joins the starts to the targets",
-            )));
-        };
-        if sol.error_sq > continuous::EXACT_ERROR_SQ {
-            // Out of exact reach only because of the obstacles: no plan, and say why.
-            let free = continuous::solve(inst, &base).ok();
-            if free.is_some_and(|f| f.error_sq <= continuous::EXACT_ERROR_SQ) {
-                if let Some(why) = cut_off(inst, &base) {
-                    return Err(PlanError::Infeasible(why));
-                }
-                let rms = (sol.error_sq / n as f64).sqrt();
-                return Err(PlanError::Failed(what_was_tried(&format!(
-                    "every chain of free regions tried stays {rms:.1} mm RMS from targets reachable without the obstacles"
-                ))));
-            }
+            let rms = (sol.error_sq / n as f64).sqrt();
+            return Err(PlanError::Failed(what_was_tried(&format!(
+                "every chain of free regions tried stays {rms:.1} mm RMS from targets reachable without the obstacles"
+            ))));
         }
-        let notes = vec![format!("{tried} region chains tried")];
-        // Obstacles only take plans away: the inner planner's bounds without them still hold,
-        // its step bound for plans as accurate as its own.
-        let tol = continuous::EXACT_ERROR_SQ;
-        let (step_bound, error_bound) = inner.map_or((None, None), |c| {
-            let as_accurate = sol.error_sq <= c.continuous.error_sq * (1.0 + 1e-6) + tol;
-            (c.step_bound.filter(|_| as_accurate), c.error_bound)
-        });
-        Ok(Candidate {
-            choice,
-            continuous: sol,
-            step_bound,
-            error_bound,
-            exhaustive: false,
-            notes,
-            alternatives: Vec::new(),
-            stop: Default::default(),
-        })
     }
+    let notes = vec![format!("{tried} region chains tried")];
+    // Obstacles only take plans away: the inner planner's bounds without them still hold,
+    // its step bound for plans as accurate as its own.
+    let tol = pose::EXACT_ERROR_SQ;
+    let (step_bound, error_bound) = inner.map_or((None, None), |c| {
+        let as_accurate = sol.error_sq <= c.continuous.error_sq * (1.0 + 1e-6) + tol;
+        (c.step_bound.filter(|_| as_accurate), c.error_bound)
+    });
+    Ok(Candidate {
+        choice,
+        continuous: sol,
+        step_bound,
+        error_bound,
+        exhaustive: false,
+        notes,
+        alternatives: Vec::new(),
+        stop: Default::default(),
+    })
 }

@@ -7,11 +7,13 @@ pub mod choices;
 pub mod compact;
 pub mod continuous;
 pub(crate) mod detour;
+pub mod enumeration;
 pub mod exact;
 pub mod instance;
 pub mod leader;
 pub mod maneuver;
 pub mod path;
+pub mod pose;
 pub mod regions;
 pub mod relaxed;
 pub mod steps;
@@ -23,7 +25,8 @@ use crate::motion::Schedule;
 use crate::problem::EXACT_TOLERANCE_MM;
 use crate::robot::Robot;
 use crate::sim::SwarmState;
-use continuous::{Choice, Continuous};
+use choices::Choice;
+use continuous::Continuous;
 use instance::Instance;
 
 /// What a planner hands on: its discrete choice, the continuous solution, and what it knows
@@ -117,12 +120,43 @@ pub trait Planner: Sync {
         None
     }
 
+    /// Whether problems with obstacles are planned around this planner by the maneuver
+    /// machinery ([`maneuver::plan_around`]: its discrete choices made without them, then
+    /// chains of free regions); the pipeline wraps it. Default `false`: the planner takes
+    /// obstacles itself or is not applicable to them.
+    fn plans_around_obstacles(&self) -> bool {
+        false
+    }
+
     /// The planner whose plan this one returns on `problem`, when it returns that planner's
     /// by construction (and has the same whole-step settings): a batch running both plans
     /// once and reports the plan under both names. Default `None`.
     fn same_plan_as(&self, _problem: &crate::problem::Problem) -> Option<&'static str> {
         None
     }
+}
+
+/// Whether `planner`, which plans obstacle problems with a maneuver planner around itself
+/// ([`Planner::plans_around_obstacles`]), returns the default maneuver planner's plan on
+/// `problem` by construction: with obstacles and no discrete choice left (given separations, fixed
+/// assignment) a maneuver planner never consults its inner planner, and the pipeline's
+/// settings of the two (shortened plans, whole-step variants) agree for this swarm. The
+/// swarm's size when it does.
+pub(crate) fn plans_as_maneuver(
+    planner: &dyn Planner,
+    problem: &crate::problem::Problem,
+) -> Option<usize> {
+    if problem.obstacles.is_empty() {
+        return None;
+    }
+    let inst = Instance::new(problem);
+    if !choices::open_slots(&inst).is_empty() || choices::assignment_is_free(&inst) {
+        return None;
+    }
+    let (maneuver, n) = (maneuver::Maneuver::default(), inst.n());
+    let small = |p: &dyn Planner| p.whole_step_variants().map(|k| n <= k);
+    (planner.shortened(n) == maneuver.shortened(n) && small(planner) == small(&maneuver))
+        .then_some(n)
 }
 
 /// Most robot-steps (robots x primitives) of a plan that is verified and exported; larger plans
@@ -345,7 +379,7 @@ fn walk_waypoints(
 
 /// Reasons a problem has no plan whatever the planner: checked before planning.
 pub fn precheck(inst: &Instance) -> Option<String> {
-    let r_min = continuous::min_radius(inst);
+    let r_min = pose::min_radius(inst);
     if r_min > inst.radius.max * (1.0 + 1e-12) {
         let spacing = inst.min_vertex_spacing() * inst.radius.max;
         return Some(format!(

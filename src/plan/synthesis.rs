@@ -11,9 +11,9 @@
 //! b = 2 asin(sin(delta/2) / 2) and a = (delta - b) / 2, which leave every centre in place.
 
 use super::instance::Instance;
+use crate::geometry::heading_vector;
 use crate::geometry::Point;
 use crate::motion::{PivotEnd, Primitive, Schedule, TumbleSense};
-use crate::sim::heading_vector;
 
 /// Wrap an angle to (-180, 180].
 pub fn wrap_deg(a: f64) -> f64 {

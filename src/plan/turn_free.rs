@@ -20,8 +20,8 @@
 //! true one ([`Support::upper`]). Its excess is first order in `delta` (measured: about half
 //! of what rounding each heading to the grid would allow).
 
+use crate::geometry::heading_vector;
 use crate::geometry::Point;
-use crate::sim::heading_vector;
 
 /// Schedules without turns of `m` pivot steps and `k` tumbles from one heading.
 #[derive(Debug, Clone)]

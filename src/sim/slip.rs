@@ -7,8 +7,9 @@
 //! Headings follow the field: the shared heading after a step is the rigid model's. Draws are
 //! independent per robot and step, from the caller's seeded generator.
 
-use super::{heading_vector, rotate, SwarmState};
+use super::SwarmState;
 use crate::geometry::Point;
+use crate::geometry::{heading_vector, rotate};
 use crate::motion::{Primitive, Schedule};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};

@@ -23,9 +23,12 @@
 mod relaxation;
 mod search;
 
+use super::choices::Choice;
 use super::choices::{self, assignment_is_free, open_slots};
-use super::continuous::{self, Choice, Continuous, EXACT_ERROR_SQ};
+use super::continuous::{self, Continuous};
+use super::enumeration;
 use super::instance::Instance;
+use super::pose::EXACT_ERROR_SQ;
 use super::{Candidate, PlanError, Planner, Stop};
 use crate::robot::Robot;
 use continuous::better;
@@ -190,9 +193,9 @@ impl Relaxed {
         if !continuous::first_round_relaxes(inst) {
             return None;
         }
-        let (all, _) = super::exact::all_choices(inst, self.best_first_choices);
+        let (all, _) = enumeration::all_choices(inst, self.best_first_choices);
         let refs: Vec<&Choice> = all.iter().collect();
-        let mut order = super::exact::BoundOrder::new(inst, &refs, true);
+        let mut order = enumeration::BoundOrder::new(inst, &refs, true);
         let surcharge = 1.0 + continuous::OPTIONAL_SURCHARGE;
         let mut best: Option<(Choice, Continuous)> = None;
         let mut solves = 0;
@@ -241,13 +244,14 @@ impl Planner for Relaxed {
 
     /// With obstacles and no discrete choice, the default maneuver planner's plan.
     fn same_plan_as(&self, problem: &crate::problem::Problem) -> Option<&'static str> {
-        super::maneuver::plans_as_maneuver(self, problem).map(|_| "maneuver")
+        super::plans_as_maneuver(self, problem).map(|_| "maneuver")
+    }
+
+    fn plans_around_obstacles(&self) -> bool {
+        true
     }
 
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
-        if !inst.obstacles.is_empty() {
-            return super::maneuver::Maneuver::around(self.clone()).plan(inst);
-        }
         let n = inst.n();
         let open = open_slots(inst);
         if open.len() > inst.kinds.iter().map(|k| k.count).sum::<usize>() {
@@ -281,20 +285,17 @@ impl Planner for Relaxed {
         if (self.least_errors_from..=self.best_first_up_to).contains(&n)
             && inst.slots.iter().any(|s| s.start.is_some())
         {
-            let (all, whole) = super::exact::all_choices(inst, self.best_first_choices);
-            let least = super::exact::least_errors(inst, &all, f64::INFINITY);
+            let (all, whole) = enumeration::all_choices(inst, self.best_first_choices);
+            let least = enumeration::least_errors(inst, &all, f64::INFINITY);
             let min = (least.0.iter().flatten())
                 .filter_map(|r| r.as_ref().ok())
                 .map(|(e, _)| *e)
                 .fold(f64::INFINITY, f64::min);
             if min.is_finite() && min > EXACT_ERROR_SQ && !inst.out_of_time() {
-                let exact = super::exact::Exact {
-                    max_choices: self.best_first_choices,
-                    runners_up: self.runners_up,
-                    ..Default::default()
-                };
                 // Should it fail, the rounding below may still find a plan.
-                if let Ok(mut cand) = exact.candidate(inst, &all, whole, least) {
+                if let Ok(mut cand) =
+                    enumeration::candidate(inst, (&all, whole), least, self.runners_up)
+                {
                     cand.notes.push(
                         "no choice reaches the targets exactly: the plan is exact's (every choice's least error solved, or bounded above the least by its closed-form floor)".into(),
                     );

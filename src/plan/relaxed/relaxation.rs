@@ -1,11 +1,12 @@
 //! The sector relaxation: one convex program per sector of A (and of the pose m), its
 //! solutions best first, and their rounding to a discrete choice.
 
+use crate::geometry::heading_vector;
 use crate::geometry::Point;
+use crate::plan::choices::Choice;
 use crate::plan::choices::{self, assignment_is_free, open_slots};
-use crate::plan::continuous::{self, min_radius, start_in_region, Choice, EXACT_ERROR_SQ};
 use crate::plan::instance::Instance;
-use crate::sim::heading_vector;
+use crate::plan::pose::{self, min_radius, start_in_region, EXACT_ERROR_SQ};
 use crate::solver::{Linear, Program, SolveStatus};
 use rayon::prelude::*;
 
@@ -415,7 +416,7 @@ pub(super) fn pose_constraints(
         prog.eq(vec![(m + 1, 1.0)], mf.y);
         return;
     }
-    continuous::pose_bounds(inst, prog, m);
+    pose::pose_bounds(inst, prog, m);
 }
 
 /// Round a relaxed solution to a discrete choice.

@@ -3,8 +3,9 @@
 
 use super::relaxation::{relax_all, Fixings, Sectors};
 use crate::geometry::Point;
+use crate::plan::choices::Choice;
 use crate::plan::choices::{self, assignment_is_free};
-use crate::plan::continuous::{self, Choice, Continuous};
+use crate::plan::continuous::{self, Continuous};
 use crate::plan::instance::Instance;
 use continuous::better;
 

@@ -3,7 +3,8 @@
 //! unique exactly when the robots' (s_i, t_i) are not all proportional (MODEL.md's rank 4).
 
 use crate::geometry::Point;
-use crate::plan::continuous::{Choice, Continuous, Leg};
+use crate::plan::choices::Choice;
+use crate::plan::continuous::{Continuous, Leg};
 use crate::plan::instance::Instance;
 use crate::plan::Candidate;
 use crate::robot::Robot;

@@ -2,21 +2,81 @@
 //! verification by simulation, the coil field and currents, and the report with its status,
 //! objective, bound and gap.
 
+mod report;
+
 use crate::field;
 use crate::geometry::Point;
 use crate::plan::instance::{zigzag, Instance};
 use crate::plan::synthesis::SplitOrder;
 use crate::plan::{
-    build_plan, compact, continuous, precheck, steps, Candidate, Plan, PlanError, Planner,
+    build_plan, compact, continuous, maneuver, precheck, steps, Candidate, Plan, Planner,
     MAX_PLAN_ROBOT_STEPS,
 };
-use crate::problem::{Problem, EXACT_TOLERANCE_MM};
-use crate::sim::Trajectory;
-use crate::verify::{self, Requirements, Verification};
+use crate::problem::Problem;
+use crate::verify::{self, Requirements};
 use rayon::prelude::*;
+use report::{better, outranks, raise_bound, report_plan, requirements};
 use std::time::Instant;
 
 pub use crate::status::Status;
+pub use report::Report;
+
+/// The passes of the pipeline, in the order they run. A report names those that made its
+/// plan: where it came from (the core; the planner's choice, a runner-up or a variant made for
+/// whole steps; a re-plan with room for split tumbles) and what changed it after (the
+/// least-turn split of legs, the shortenings). A pass is named only where it changed the plan:
+/// ties keep the earlier one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Pass {
+    /// The whole-step core, on an instance that leaves nothing to choose.
+    Core,
+    /// The planner's own choice, its continuous legs made whole.
+    Choice,
+    /// A runner-up choice of the planner, made whole.
+    RunnerUp,
+    /// A variant made for whole steps (whole tumble legs, aimed legs).
+    Variant,
+    /// The plan again with room for split tumbles, after the first left the workspace.
+    Repair,
+    /// Legs split so the swarm turns least (rather than mirrored).
+    LeastTurnSplit,
+    /// A shorter schedule with the same (A, B), fitted alone.
+    Shortening,
+    /// The same with the robots' distances and the walls in the fit.
+    ShorteningWithRoom,
+    /// The same with fits that go on past 30 iterations.
+    PatientShortening,
+}
+
+impl Pass {
+    /// Every pass, in order.
+    pub const ALL: [Pass; 9] = [
+        Pass::Core,
+        Pass::Choice,
+        Pass::RunnerUp,
+        Pass::Variant,
+        Pass::Repair,
+        Pass::LeastTurnSplit,
+        Pass::Shortening,
+        Pass::ShorteningWithRoom,
+        Pass::PatientShortening,
+    ];
+
+    /// The pass's name in CSV files and compare.md.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Pass::Core => "core",
+            Pass::Choice => "choice",
+            Pass::RunnerUp => "runner-up",
+            Pass::Variant => "variant",
+            Pass::Repair => "repair",
+            Pass::LeastTurnSplit => "least-turn-split",
+            Pass::Shortening => "shortening",
+            Pass::ShorteningWithRoom => "shortening-with-room",
+            Pass::PatientShortening => "patient-shortening",
+        }
+    }
+}
 
 /// Relative tolerance within which a bound meeting the objective proves a plan optimal.
 pub const OPTIMALITY_TOLERANCE: f64 = 1e-9;
@@ -26,98 +86,6 @@ pub const OPTIMALITY_TOLERANCE: f64 = 1e-9;
 /// chord by sin(gamma) tumble lengths, its two headings gamma off the chord), and tumbles a
 /// split may take beyond the fewest.
 const REPAIRS: [(f64, usize); 4] = [(0.5, 0), (1.0, 0), (0.0, 2), (0.5, 2)];
-
-/// Everything known about one problem solved by one planner.
-#[derive(Debug, Clone)]
-pub struct Report {
-    pub problem: String,
-    pub planner: String,
-    pub status: Status,
-    pub reason: Option<String>,
-    pub plan: Option<Plan>,
-    pub verification: Option<Verification>,
-    pub trajectory: Option<Trajectory>,
-    /// The coil field and currents that drive the plan (sampled at 100 Hz).
-    pub field: Option<(Vec<field::FieldSample>, Vec<field::CurrentSample>)>,
-    /// Duration (s) for solved plans; RMS pattern error (mm) for approximate ones.
-    pub objective: Option<f64>,
-    /// A lower bound on the duration (s) of every plan at least as accurate as this one,
-    /// where the planner proves one ([`crate::plan::bound`]).
-    pub lower_bound_s: Option<f64>,
-    /// (duration - lower_bound_s) / duration (0 for a plan of no steps).
-    pub gap: Option<f64>,
-    /// A lower bound on the RMS pattern error (mm) of every plan, where the planner proves
-    /// one (0 when the targets are exactly reachable).
-    pub error_bound_mm: Option<f64>,
-    /// Proven optimal: the duration meets its bound within [`OPTIMALITY_TOLERANCE`] and, for
-    /// an approximate plan, its error meets the error bound.
-    pub optimal: bool,
-    pub notes: Vec<String>,
-    /// Planning time (discrete and continuous choices, paths, steps), ms.
-    pub solve_ms: f64,
-    /// The plan left the workspace or an obstacle's clearance in verification, or the step
-    /// synthesis found no split of a leg that would not (then the status is failed).
-    pub strayed: bool,
-}
-
-impl Report {
-    fn without_plan(
-        problem: &str,
-        planner: &str,
-        status: Status,
-        reason: String,
-        solve_ms: f64,
-    ) -> Report {
-        Report {
-            problem: problem.to_string(),
-            planner: planner.to_string(),
-            status,
-            reason: Some(reason),
-            plan: None,
-            verification: None,
-            trajectory: None,
-            field: None,
-            objective: None,
-            lower_bound_s: None,
-            gap: None,
-            error_bound_mm: None,
-            optimal: false,
-            notes: Vec::new(),
-            solve_ms,
-            strayed: false,
-        }
-    }
-
-    /// The report of a planner (or of the step synthesis) that made no plan.
-    fn failed(problem: &str, planner: &str, e: PlanError, solve_ms: f64) -> Report {
-        let strayed = matches!(e, PlanError::Strayed(_));
-        let (status, why) = match e {
-            PlanError::Infeasible(why) => (Status::Infeasible, why),
-            PlanError::Failed(why) => (Status::Failed, why),
-            PlanError::TooLarge(why) => (Status::TooLarge, why),
-            PlanError::Strayed(why) => (Status::Failed, why),
-        };
-        Report {
-            strayed,
-            ..Report::without_plan(problem, planner, status, why, solve_ms)
-        }
-    }
-
-    /// (pivot steps, tumbles, turns).
-    pub fn counts(&self) -> (usize, usize, usize) {
-        self.plan
-            .as_ref()
-            .map_or((0, 0, 0), |p| p.schedule.counts())
-    }
-
-    pub fn steps(&self) -> usize {
-        self.plan.as_ref().map_or(0, |p| p.schedule.len())
-    }
-
-    pub fn duration_s(&self) -> f64 {
-        self.plan.as_ref().map_or(0.0, |p| p.schedule.duration_s())
-    }
-}
 
 /// Plan `problem` with `planner`, then verify by simulation.
 pub fn solve(problem: &Problem, planner: &dyn Planner) -> Report {
@@ -182,6 +150,8 @@ pub fn solve_shared(
         spent += again.solve_ms;
         if matches!(again.status, Status::Solved | Status::Approximate) {
             again.solve_ms = spent;
+            again.passes.push(Pass::Repair);
+            again.passes.sort();
             again.notes.push(format!(
                 "re-planned with {room} tumble lengths of room for split tumbles (and up to {extra} more tumbles per split) after the first plan left the workspace"
             ));
@@ -235,7 +205,13 @@ fn solve_with_room(
             }
         }
     }
-    let cand = match planner.plan(&inst) {
+    // A maneuver wraps the planners that plan around obstacles.
+    let planned = if !inst.obstacles.is_empty() && planner.plans_around_obstacles() {
+        maneuver::plan_around(planner, &inst, maneuver::MAX_CHAINS)
+    } else {
+        planner.plan(&inst)
+    };
+    let cand = match planned {
         Ok(c) => c,
         Err(e) => return Report::failed(&problem.name, name, e, ms(&clock)),
     };
@@ -281,6 +257,18 @@ fn solve_with_room(
     } else {
         &[SplitOrder::Mirror]
     };
+    // The report of option `k`, named by the pass it came from.
+    let from_option = |mut report: Report, k: usize| {
+        report.passes.push(if k == 0 {
+            Pass::Choice
+        } else if k < originals {
+            Pass::RunnerUp
+        } else {
+            Pass::Variant
+        });
+        report.passes.sort();
+        report
+    };
     let mut reports: Vec<(usize, Report)> = Vec::with_capacity(options.len() * splits.len());
     let mut tried: Vec<(crate::motion::Schedule, Vec<crate::geometry::Point>)> = Vec::new();
     // Refits shared by every shortening of this problem's plans.
@@ -311,7 +299,7 @@ fn solve_with_room(
             .map(|k| {
                 let report =
                     whole_steps(problem, &inst, name, &options[k], split, None, ms(&clock));
-                (k, report)
+                (k, from_option(report, k))
             })
             .collect();
         // Best first (a selection: `better` has a tolerance, so it is no total order); ties
@@ -367,7 +355,7 @@ fn solve_with_room(
                     Some(fits),
                     ms(&clock),
                 );
-                (at, shorter)
+                (at, from_option(shorter, k))
             })
             .collect();
         for (at, shorter) in shortened {
@@ -396,57 +384,6 @@ fn solve_with_room(
     report
 }
 
-/// An exact plan's report with its bound raised to `steps` primitives where that is higher.
-fn raise_bound(report: &mut Report, steps: usize, rate_hz: f64) {
-    let lb = steps as f64 / rate_hz;
-    if report.lower_bound_s.is_some_and(|old| old >= lb) {
-        return;
-    }
-    let duration = report.duration_s();
-    report.lower_bound_s = Some(lb);
-    report.gap = Some(if duration > 0.0 {
-        ((duration - lb) / duration).max(0.0)
-    } else {
-        0.0
-    });
-    report.optimal = duration - lb <= OPTIMALITY_TOLERANCE * duration.max(1.0);
-}
-
-/// Whether report `a` is better than `b`: verified before failed, exact before approximate;
-/// then less error (beyond a relative 1e-6, the solver's accuracy) for approximate plans;
-/// then a shorter duration.
-fn better(a: &Report, b: &Report) -> bool {
-    outranks(a, b).unwrap_or_else(|| a.duration_s() < b.duration_s() - 1e-9)
-}
-
-/// Whether `a` is better than `b` before durations are compared (status, then the error of
-/// approximate plans); `None` when they tie there.
-fn outranks(a: &Report, b: &Report) -> Option<bool> {
-    let rank = |r: &Report| match r.status {
-        Status::Solved => 0,
-        Status::Approximate => 1,
-        Status::FailedVerification => 2,
-        _ => 3,
-    };
-    if rank(a) != rank(b) {
-        return Some(rank(a) < rank(b));
-    }
-    if a.status == Status::Approximate {
-        let (ea, eb) = (
-            a.objective.unwrap_or(f64::INFINITY),
-            b.objective.unwrap_or(f64::INFINITY),
-        );
-        let tol = 1e-6 * eb.abs() + 1e-9;
-        if ea < eb - tol {
-            return Some(true);
-        }
-        if ea > eb + tol {
-            return Some(false);
-        }
-    }
-    None
-}
-
 /// Refits per plan step of the local search that shortens a plan ([`compact::shorten`]), for a
 /// swarm of `n` robots: 9 for two robots, 3 for more. Measured (release, `relaxed` and
 /// `exact`): at 9 two_robots gets 47 -> 45 steps and 2 of 50 generated two-robot problems a
@@ -472,20 +409,21 @@ const PATIENT_SHARE: usize = 4;
 /// result with the robots' distances and walls in the fit (up to [`compact::MAX_ROOM_WORK`]):
 /// at primitive ends, and where that is refused too, along the primitives; after that, once
 /// more from its result with fits that go on past 30 iterations ([`compact::Room::patient`]).
+/// Returns the pass that found the schedule kept, if any did.
 fn shorten(
     problem: &Problem,
     plan: &mut Plan,
     req: &Requirements,
     cache: &compact::FitCache,
     deadline: Option<Instant>,
-) {
+) -> Option<Pass> {
     let single_mode = plan.schedule.steps.iter().all(|s| match s.primitive {
         crate::motion::Primitive::Pivot { mode, .. } => mode == 0,
         _ => true,
     });
     let rate = problem.limits.step_rate_hz;
     if !single_mode || plan.schedule.len() > compact::MAX_PRIMITIVES || plan.schedule.is_empty() {
-        return;
+        return None;
     }
     let starts = plan.starts.clone();
     let seps: Vec<f64> = plan.robots.iter().map(|r| r.primary_separation()).collect();
@@ -543,7 +481,7 @@ fn shorten(
     };
     let fits = fits_per_step(plan.robots.len()) * plan.schedule.len();
     // Both move orders (the search is greedy, and either can end shorter); the shorter wins.
-    let mut best: Option<crate::motion::Schedule> = None;
+    let mut best: Option<(crate::motion::Schedule, Pass)> = None;
     let mut refused = false;
     for order in [compact::Order::DropsFirst, compact::Order::MergesFirst] {
         let found = compact::shorten(
@@ -557,8 +495,8 @@ fn shorten(
         );
         refused |= found.refused;
         if let Some(s) = found.schedule {
-            if best.as_ref().is_none_or(|b| s.len() < b.len()) {
-                best = Some(s);
+            if best.as_ref().is_none_or(|(b, _)| s.len() < b.len()) {
+                best = Some((s, Pass::Shortening));
             }
         }
     }
@@ -570,39 +508,38 @@ fn shorten(
         if !refused || pair_work > compact::MAX_ROOM_WORK {
             break;
         }
-        let from = best.as_ref().unwrap_or(&plan.schedule);
+        let from = best.as_ref().map_or(&plan.schedule, |(s, _)| s);
         let found = compact::shorten(with_room, from, order, fits, cache, deadline, &mut accept);
         refused = found.refused;
         along = with_room.room.as_ref().is_some_and(|r| r.along_primitives);
         if let Some(s) = found.schedule {
-            best = Some(s);
+            best = Some((s, Pass::ShorteningWithRoom));
         }
     }
     // From where those stopped, so it only shortens what they found.
     if along {
-        let from = best.as_ref().unwrap_or(&plan.schedule);
+        let from = best.as_ref().map_or(&plan.schedule, |(s, _)| s);
         let fits = fits / PATIENT_SHARE;
         let found = compact::shorten(&patient, from, order, fits, cache, deadline, &mut accept);
         if let Some(s) = found.schedule {
-            best = Some(s);
+            best = Some((s, Pass::PatientShortening));
         }
     }
-    if let Some(short) = best {
-        plan.schedule = short;
-        // The walk's waypoints in A space: A at the end of each run of pivot steps.
-        let mut unit = crate::sim::UnitState::new(plan.heading_deg);
-        let mut ways = Vec::new();
-        let steps = &plan.schedule.steps;
-        for (k, step) in steps.iter().enumerate() {
-            unit = unit.after(&step.primitive);
-            let pivot =
-                |j: usize| matches!(steps[j].primitive, crate::motion::Primitive::Pivot { .. });
-            if pivot(k) && (k + 1 == steps.len() || !pivot(k + 1)) {
-                ways.push(unit.a);
-            }
+    let (short, pass) = best?;
+    plan.schedule = short;
+    // The walk's waypoints in A space: A at the end of each run of pivot steps.
+    let mut unit = crate::sim::UnitState::new(plan.heading_deg);
+    let mut ways = Vec::new();
+    let steps = &plan.schedule.steps;
+    for (k, step) in steps.iter().enumerate() {
+        unit = unit.after(&step.primitive);
+        let pivot = |j: usize| matches!(steps[j].primitive, crate::motion::Primitive::Pivot { .. });
+        if pivot(k) && (k + 1 == steps.len() || !pivot(k + 1)) {
+            ways.push(unit.a);
         }
-        plan.a_waypoints = ways;
     }
+    plan.a_waypoints = ways;
+    Some(pass)
 }
 
 /// Whole steps, verification and report for one candidate.
@@ -620,40 +557,14 @@ fn whole_steps(
         Err(e) => return Report::failed(&problem.name, name, e, solve_ms),
     };
     let req = requirements(problem, inst, cand);
+    let mut passes = Vec::new();
+    if split == SplitOrder::LeastTurn {
+        passes.push(Pass::LeastTurnSplit);
+    }
     if let Some(cache) = shorten_with {
-        shorten(problem, &mut plan, &req, cache, inst.deadline);
+        passes.extend(shorten(problem, &mut plan, &req, cache, inst.deadline));
     }
-    report_plan(problem, inst, name, cand, plan, solve_ms)
-}
-
-/// The largest planned final error of a candidate's robots (mm).
-fn planned_error(cand: &Candidate) -> f64 {
-    cand.continuous
-        .errors
-        .iter()
-        .map(|e| e.norm())
-        .fold(0.0, f64::max)
-}
-
-/// What verification asks of a candidate's plans: the problem's limits, and the candidate's
-/// planned error for approximate plans.
-fn requirements<'a>(problem: &'a Problem, inst: &Instance, cand: &Candidate) -> Requirements<'a> {
-    let planned_error = planned_error(cand);
-    let exact = cand.continuous.error_sq == 0.0;
-    Requirements {
-        formation_centre: inst.formation_centre,
-        workspace: problem.workspace,
-        obstacles: &problem.obstacles,
-        limits: problem.limits,
-        start_region: problem
-            .start_region
-            .map(|r| (r, problem.slots.iter().map(|s| s.start.is_none()).collect())),
-        error_tolerance_mm: if exact {
-            EXACT_TOLERANCE_MM
-        } else {
-            planned_error + EXACT_TOLERANCE_MM
-        },
-    }
+    report_plan(problem, inst, name, cand, plan, passes, solve_ms)
 }
 
 /// Primitives beyond its bound the core tries before the pipeline plans the candidate the
@@ -713,111 +624,13 @@ fn core_report(
         b: goal.1,
         a_waypoints: vec![goal.0],
     };
-    Some(report_plan(problem, inst, name, cand, plan, solve_ms))
-}
-
-/// Verification, coils and report of a plan made for `cand`.
-fn report_plan(
-    problem: &Problem,
-    inst: &Instance,
-    name: &str,
-    cand: &Candidate,
-    plan: Plan,
-    solve_ms: f64,
-) -> Report {
-    let robot_steps = plan.robots.len().saturating_mul(plan.schedule.len());
-    if robot_steps > MAX_PLAN_ROBOT_STEPS {
-        return Report::without_plan(
-            &problem.name,
-            name,
-            Status::TooLarge,
-            format!(
-                "the plan has {} steps for {} robots ({robot_steps} robot-steps), more than the {MAX_PLAN_ROBOT_STEPS} verified and exported",
-                plan.schedule.len(),
-                plan.robots.len()
-            ),
-            solve_ms,
-        );
-    }
-    let planned_error = planned_error(cand);
-    let exact = cand.continuous.error_sq == 0.0;
-    let req = requirements(problem, inst, cand);
-    let (verification, trajectory) = match verify::verify(
-        &plan.robots,
-        &plan.start_state(),
-        &plan.targets,
-        &plan.schedule,
-        &req,
-    ) {
-        Ok(v) => v,
-        Err(e) => {
-            return Report::without_plan(
-                &problem.name,
-                name,
-                Status::Failed,
-                format!("simulation: {e}"),
-                solve_ms,
-            )
-        }
-    };
-    // The field that drives the plan, within the coils' current limit.
-    let settings = field::FieldSettings::from_limits(&problem.limits);
-    let coil = field::coil_schedule(&plan.schedule, plan.heading_deg, &settings, &problem.coils);
-    let (status, reason) = if !verification.passed() {
-        (Status::FailedVerification, Some(verification.describe()))
-    } else if let Err(e) = &coil {
-        (Status::FailedVerification, Some(format!("coils: {e}")))
-    } else if exact {
-        (Status::Solved, None)
-    } else {
-        // Only a planner that searched every choice may say the targets are out of reach.
-        let why = if cand.exhaustive {
-            format!("targets out of exact reach: least pattern error {planned_error:.4} mm (max over robots)")
-        } else {
-            format!("pattern error {planned_error:.4} mm (max over robots); this planner does not decide whether the targets are exactly reachable")
-        };
-        (Status::Approximate, Some(why))
-    };
-    let strayed = verification.broke(verify::ViolationKind::Workspace)
-        || verification.broke(verify::ViolationKind::Obstacle);
-    let n = plan.robots.len() as f64;
-    let rms = (cand.continuous.error_sq / n).sqrt();
-    let duration = plan.schedule.duration_s();
-    let objective = if exact { duration } else { rms };
-    let lower_bound_s = cand
-        .step_bound
-        .map(|steps| steps as f64 / problem.limits.step_rate_hz);
-    let error_bound_mm = cand.error_bound.map(|sq| (sq / n).sqrt());
-    let notes = cand.notes.clone();
-    // Optimal only with a proof in the plan's own units: the duration meets its bound, and an
-    // approximate plan's error meets the least error of all choices.
-    let duration_met =
-        lower_bound_s.is_some_and(|lb| duration - lb <= OPTIMALITY_TOLERANCE * duration.max(1.0));
-    let error_met = exact
-        || (cand.exhaustive && error_bound_mm.is_some_and(|lb| rms <= lb * (1.0 + 1e-6) + 1e-9));
-    let gap = lower_bound_s.map(|lb| {
-        if duration > 0.0 {
-            ((duration - lb) / duration).max(0.0)
-        } else {
-            0.0
-        }
-    });
-    Report {
-        problem: problem.name.clone(),
-        planner: name.to_string(),
-        status,
-        reason,
-        plan: Some(plan),
-        verification: Some(verification),
-        trajectory: Some(trajectory),
-        field: coil.ok(),
-        objective: Some(objective),
-        lower_bound_s,
-        gap,
-        error_bound_mm,
-        optimal: duration_met && error_met,
-        notes,
+    Some(report_plan(
+        problem,
+        inst,
+        name,
+        cand,
+        plan,
+        vec![Pass::Core],
         solve_ms,
-        strayed,
-    }
+    ))
 }
