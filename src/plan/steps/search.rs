@@ -263,16 +263,30 @@ fn guess(
             w += turn;
         }
         if steps > 0 {
-            let (odd, even) = (shape.knob(Knob::Sweep), shape.knob(Knob::Sweep));
+            // The first step has a knob of its own, the rest one per parity: a walk before a
+            // run both turns the heading onto the run's line and moves A, which two knobs
+            // alone could only just do.
+            let lead = shape.knob(Knob::Sweep);
             shape.items.push(Item::Walk {
-                steps,
+                steps: 1,
                 end,
                 sign,
-                odd,
-                even,
+                odd: lead,
+                even: lead,
             });
             z.push(sweeps.raw(mu));
-            z.push(sweeps.raw(nu));
+            if steps >= 2 {
+                let (odd, even) = (shape.knob(Knob::Sweep), shape.knob(Knob::Sweep));
+                shape.items.push(Item::Walk {
+                    steps: steps - 1,
+                    end: -end,
+                    sign: -sign,
+                    odd,
+                    even,
+                });
+                z.push(sweeps.raw(nu));
+                z.push(sweeps.raw(mu));
+            }
             let (da, dw) = walk_reach(w, end, sign, mu, nu, steps);
             a += da;
             w += dw;
