@@ -3,6 +3,7 @@
 mod plan_dir;
 mod positions;
 mod problem_file;
+mod problem_limits;
 mod problem_schema;
 mod problem_writer;
 pub mod ranges;
