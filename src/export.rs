@@ -361,7 +361,7 @@ pub struct SummaryRow {
     #[serde(serialize_with = "finite_opt")]
     pub min_robot_distance_mm: Option<f64>,
     pub reason: String,
-    /// The pipeline's passes that made the plan ([`crate::pipeline::Pass`]), joined by `+`.
+    /// The pipeline's passes that made the plan ([`crate::plan::Pass`]), joined by `+`.
     pub pass: String,
 }
 

@@ -148,7 +148,7 @@ fn passes(out: &mut String, rows: &[RunRow]) {
     );
     let _ = writeln!(out, "| pass | {} |", planners.join(" | "));
     let _ = writeln!(out, "|---|{}", "---:|".repeat(planners.len()));
-    for pass in crate::pipeline::Pass::ALL {
+    for pass in crate::plan::Pass::ALL {
         let cells: Vec<String> = planners
             .iter()
             .map(|p| {

@@ -129,7 +129,7 @@ pub struct RunRow {
     /// joined by `+`); empty when none was broken or nothing was simulated.
     pub violations: String,
     pub reason: String,
-    /// The pipeline's passes that made the plan ([`crate::pipeline::Pass`]), joined by `+`.
+    /// The pipeline's passes that made the plan ([`crate::plan::Pass`]), joined by `+`.
     #[serde(default)]
     pub pass: String,
 }

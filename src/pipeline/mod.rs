@@ -18,65 +18,9 @@ use rayon::prelude::*;
 use report::{better, outranks, raise_bound, report_plan, requirements};
 use std::time::Instant;
 
+pub use crate::plan::Pass;
 pub use crate::status::Status;
 pub use report::Report;
-
-/// The passes of the pipeline, in the order they run. A report names those that made its
-/// plan: where it came from (the core; the planner's choice, a runner-up or a variant made for
-/// whole steps; a re-plan with room for split tumbles) and what changed it after (the
-/// least-turn split of legs, the shortenings). A pass is named only where it changed the plan:
-/// ties keep the earlier one.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Pass {
-    /// The whole-step core, on an instance that leaves nothing to choose.
-    Core,
-    /// The planner's own choice, its continuous legs made whole.
-    Choice,
-    /// A runner-up choice of the planner, made whole.
-    RunnerUp,
-    /// A variant made for whole steps (whole tumble legs, aimed legs).
-    Variant,
-    /// The plan again with room for split tumbles, after the first left the workspace.
-    Repair,
-    /// Legs split so the swarm turns least (rather than mirrored).
-    LeastTurnSplit,
-    /// A shorter schedule with the same (A, B), fitted alone.
-    Shortening,
-    /// The same with the robots' distances and the walls in the fit.
-    ShorteningWithRoom,
-    /// The same with fits that go on past 30 iterations.
-    PatientShortening,
-}
-
-impl Pass {
-    /// Every pass, in order.
-    pub const ALL: [Pass; 9] = [
-        Pass::Core,
-        Pass::Choice,
-        Pass::RunnerUp,
-        Pass::Variant,
-        Pass::Repair,
-        Pass::LeastTurnSplit,
-        Pass::Shortening,
-        Pass::ShorteningWithRoom,
-        Pass::PatientShortening,
-    ];
-
-    /// The pass's name in CSV files and compare.md.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Pass::Core => "core",
-            Pass::Choice => "choice",
-            Pass::RunnerUp => "runner-up",
-            Pass::Variant => "variant",
-            Pass::Repair => "repair",
-            Pass::LeastTurnSplit => "least-turn-split",
-            Pass::Shortening => "shortening",
-            Pass::ShorteningWithRoom => "shortening-with-room",
-            Pass::PatientShortening => "patient-shortening",
-        }
-    }
-}
 
 /// Relative tolerance within which a bound meeting the objective proves a plan optimal.
 pub const OPTIMALITY_TOLERANCE: f64 = 1e-9;
@@ -223,6 +167,7 @@ fn solve_with_room(
             choice,
             continuous,
             alternatives: Vec::new(),
+            passes: Vec::new(),
             ..cand.clone()
         });
     }
@@ -557,7 +502,7 @@ fn whole_steps(
         Err(e) => return Report::failed(&problem.name, name, e, solve_ms),
     };
     let req = requirements(problem, inst, cand);
-    let mut passes = Vec::new();
+    let mut passes = cand.passes.clone();
     if split == SplitOrder::LeastTurn {
         passes.push(Pass::LeastTurnSplit);
     }

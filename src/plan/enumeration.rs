@@ -422,6 +422,7 @@ pub fn candidate(
         notes,
         alternatives: best.runners_up,
         stop,
+        passes: vec![super::Pass::Enumeration],
     })
 }
 

@@ -155,6 +155,7 @@ impl Planner for Leader {
             notes,
             alternatives: Vec::new(),
             stop: Default::default(),
+            passes: Vec::new(),
         })
     }
 }

@@ -332,6 +332,8 @@ pub fn plan_around(
     // Obstacles only take plans away: the inner planner's bounds without them still hold,
     // its step bound for plans as accurate as its own.
     let tol = pose::EXACT_ERROR_SQ;
+    let mut passes = inner.as_ref().map_or(Vec::new(), |c| c.passes.clone());
+    passes.push(super::Pass::FreeRegions);
     let (step_bound, error_bound) = inner.map_or((None, None), |c| {
         let as_accurate = sol.error_sq <= c.continuous.error_sq * (1.0 + 1e-6) + tol;
         (c.step_bound.filter(|_| as_accurate), c.error_bound)
@@ -345,5 +347,6 @@ pub fn plan_around(
         notes,
         alternatives: Vec::new(),
         stop: Default::default(),
+        passes,
     })
 }

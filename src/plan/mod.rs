@@ -12,6 +12,7 @@ pub mod exact;
 pub mod instance;
 pub mod leader;
 pub mod maneuver;
+pub mod pass;
 pub mod path;
 pub mod pose;
 pub mod regions;
@@ -28,6 +29,7 @@ use crate::sim::SwarmState;
 use choices::Choice;
 use continuous::Continuous;
 use instance::Instance;
+pub use pass::Pass;
 
 /// What a planner hands on: its discrete choice, the continuous solution, and what it knows
 /// about optimality.
@@ -51,6 +53,8 @@ pub struct Candidate {
     pub alternatives: Vec<(Choice, Continuous)>,
     /// Why the search ended.
     pub stop: Stop,
+    /// The planner's passes that made the choice, in [`Pass`] order.
+    pub passes: Vec<Pass>,
 }
 
 /// Why a planner's search ended (as argmin's termination reasons).

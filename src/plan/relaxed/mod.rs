@@ -29,7 +29,7 @@ use super::continuous::{self, Continuous};
 use super::enumeration;
 use super::instance::Instance;
 use super::pose::EXACT_ERROR_SQ;
-use super::{Candidate, PlanError, Planner, Stop};
+use super::{Candidate, Pass, PlanError, Planner, Stop};
 use crate::robot::Robot;
 use continuous::better;
 use relaxation::{relax_all, relax_lazily, round, Fixings, Sectors};
@@ -276,6 +276,7 @@ impl Planner for Relaxed {
                 notes: Vec::new(),
                 alternatives: Vec::new(),
                 stop: Stop::Complete,
+                passes: vec![Pass::Single],
             });
         }
         // Given starts, 4 to 6 robots by default, and no choice reaching the targets exactly: every
@@ -341,14 +342,20 @@ impl Planner for Relaxed {
             .map(|t| unsolved_bound.map_or(t, |b| t.min(b)));
         // Round the best sectors directly; dive for small swarms when that leaves a gap.
         let mut best: Option<(Choice, Continuous)> = None;
+        // The pass that found `best`.
+        let mut found_by = Pass::Rounding;
         // Every feasible rounding goes to the pool of runners-up as well.
         let mut pool: Vec<(Choice, Continuous)> = Vec::new();
         let mut consider = |choice: Choice, best: &mut Option<(Choice, Continuous)>| {
             if let Some(sol) = evaluate(inst, &choice) {
-                if best.as_ref().is_none_or(|(_, b)| better(&sol, b)) {
+                let improves = best.as_ref().is_none_or(|(_, b)| better(&sol, b));
+                if improves {
                     *best = Some((choice.clone(), sol.clone()));
                 }
                 pool.push((choice, sol));
+                improves
+            } else {
+                false
             }
         };
         // Small swarms can afford to round every sector's solution.
@@ -373,7 +380,9 @@ impl Planner for Relaxed {
         };
         if !closes_gap(&best) && n <= self.dive_max_robots && time_left() {
             if let Some(fix) = dive(inst, &sec, self.dive_solves_per_robot * (n + 1)) {
-                consider(fixed_choice(inst, &fix), &mut best);
+                if consider(fixed_choice(inst, &fix), &mut best) {
+                    found_by = Pass::Dive;
+                }
             }
         }
         if best.is_none() {
@@ -390,13 +399,16 @@ impl Planner for Relaxed {
                 let choice = round(inst, r);
                 if let Some(sol) = evaluate(inst, &choice) {
                     best = Some((choice, sol));
+                    found_by = Pass::OtherSectors;
                     break;
                 }
             }
         }
         if best.is_none() && n <= self.best_first_up_to && time_left() {
             best = self.best_first(inst, None);
+            found_by = Pass::BestFirst;
         }
+        let mut passes = vec![found_by];
         let Some((mut choice, mut sol)) = best else {
             let why = failure(inst, &round(inst, &relaxations[0]));
             // A heuristic's failure proves nothing: reported as failed, not infeasible.
@@ -431,15 +443,26 @@ impl Planner for Relaxed {
                     if better(&s, &sol) {
                         (choice, sol) = (c, s);
                         improved = true;
+                        if !passes.contains(&Pass::Swaps) {
+                            passes.push(Pass::Swaps);
+                        }
                         break;
                     }
                 }
             }
         }
         if assign && time_left() {
+            let before = choice.clone();
             (choice, sol) = reassign(inst, choice, sol, self.reassign_rounds);
+            if choice != before {
+                passes.push(Pass::Reassign);
+            }
             if n <= self.dive_max_robots && time_left() {
+                let before = choice.clone();
                 (choice, sol) = deeper_moves(inst, choice, sol, self.swap_budget);
+                if choice != before {
+                    passes.push(Pass::DeeperMoves);
+                }
             }
         }
         let exact = sol.error_sq == 0.0;
@@ -456,6 +479,7 @@ impl Planner for Relaxed {
         {
             if let Some(found) = self.best_first(inst, Some(&sol)) {
                 (choice, sol) = found;
+                passes = vec![Pass::BestFirst];
             }
         }
         // The relaxation covers every choice: its least time (w |A| + |B|, in steps) rounded
@@ -490,6 +514,7 @@ impl Planner for Relaxed {
             alternatives,
             notes,
             stop,
+            passes,
         })
     }
 }

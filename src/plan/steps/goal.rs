@@ -127,6 +127,7 @@ pub fn fixed_candidate(inst: &Instance) -> Option<(Candidate, Vec<(Point, Point)
         notes: Vec::new(),
         alternatives: Vec::new(),
         stop: Default::default(),
+        passes: Vec::new(),
     };
     Some((candidate, goals))
 }
