@@ -18,16 +18,10 @@ pub enum Pass {
     Rounding,
     /// The dive that branches on the discrete choices (`relaxed`).
     Dive,
-    /// The rounding of the other sectors, when every first rounding failed (`relaxed`).
-    OtherSectors,
     /// The choices in the order of their bound programs (`relaxed`).
     BestFirst,
     /// Pairwise swaps and kind exchanges (`relaxed`).
     Swaps,
-    /// Vertices reassigned to the robots' final places (`relaxed`).
-    Reassign,
-    /// Deeper moves: three-cycles and kind exchanges with a swap (`relaxed`).
-    DeeperMoves,
     /// Chains of free regions around the obstacles (`maneuver`).
     FreeRegions,
     /// The planner's own choice, its continuous legs made whole.
@@ -50,17 +44,14 @@ pub enum Pass {
 
 impl Pass {
     /// Every pass, in order.
-    pub const ALL: [Pass; 19] = [
+    pub const ALL: [Pass; 16] = [
         Pass::Core,
         Pass::Single,
         Pass::Enumeration,
         Pass::Rounding,
         Pass::Dive,
-        Pass::OtherSectors,
         Pass::BestFirst,
         Pass::Swaps,
-        Pass::Reassign,
-        Pass::DeeperMoves,
         Pass::FreeRegions,
         Pass::Choice,
         Pass::RunnerUp,
@@ -80,11 +71,8 @@ impl Pass {
             Pass::Enumeration => "enumeration",
             Pass::Rounding => "rounding",
             Pass::Dive => "dive",
-            Pass::OtherSectors => "other-sectors",
             Pass::BestFirst => "best-first",
             Pass::Swaps => "swaps",
-            Pass::Reassign => "reassign",
-            Pass::DeeperMoves => "deeper-moves",
             Pass::FreeRegions => "free-regions",
             Pass::Choice => "choice",
             Pass::RunnerUp => "runner-up",

@@ -33,7 +33,7 @@ use super::{Candidate, Pass, PlanError, Planner, Stop};
 use crate::robot::Robot;
 use continuous::better;
 use relaxation::{relax_all, relax_lazily, round, Fixings, Sectors};
-use search::{deeper_moves, dive, evaluate, evaluate_against, failure, fixed_choice, reassign};
+use search::{dive, evaluate, evaluate_against, failure, fixed_choice};
 
 /// Settings of the relaxed planner.
 #[derive(Debug, Clone)]
@@ -57,8 +57,6 @@ pub struct Relaxed {
     pub dive_max_robots: usize,
     /// Relaxations a dive may solve, per robot (plus one). Default 4.
     pub dive_solves_per_robot: usize,
-    /// Rounds of reassigning vertices to the robots' final places. Default 8.
-    pub reassign_rounds: usize,
     /// Runners-up handed on to be made in whole steps. Default 3.
     pub runners_up: usize,
     /// Largest swarm whose plans are always also tried as whole-step variants; larger swarms
@@ -99,7 +97,6 @@ impl Default for Relaxed {
             gap_tolerance: 0.01,
             dive_max_robots: 12,
             dive_solves_per_robot: 4,
-            reassign_rounds: 8,
             runners_up: 3,
             variants_up_to: 50,
             best_first_up_to: 6,
@@ -385,25 +382,6 @@ impl Planner for Relaxed {
                 }
             }
         }
-        if best.is_none() {
-            // Every rounding broke a non-convex constraint (robot distances): round the rest
-            // (every sector's, when only the best were solved).
-            let every;
-            let rest = if lazy {
-                every = relax_all(inst, &Fixings::none(inst), &sec);
-                &every
-            } else {
-                &relaxations
-            };
-            for r in rest.iter().skip(rounded) {
-                let choice = round(inst, r);
-                if let Some(sol) = evaluate(inst, &choice) {
-                    best = Some((choice, sol));
-                    found_by = Pass::OtherSectors;
-                    break;
-                }
-            }
-        }
         if best.is_none() && n <= self.best_first_up_to && time_left() {
             best = self.best_first(inst, None);
             found_by = Pass::BestFirst;
@@ -448,20 +426,6 @@ impl Planner for Relaxed {
                         }
                         break;
                     }
-                }
-            }
-        }
-        if assign && time_left() {
-            let before = choice.clone();
-            (choice, sol) = reassign(inst, choice, sol, self.reassign_rounds);
-            if choice != before {
-                passes.push(Pass::Reassign);
-            }
-            if n <= self.dive_max_robots && time_left() {
-                let before = choice.clone();
-                (choice, sol) = deeper_moves(inst, choice, sol, self.swap_budget);
-                if choice != before {
-                    passes.push(Pass::DeeperMoves);
                 }
             }
         }

@@ -1,13 +1,11 @@
-//! The search beyond rounding: repaired choices evaluated, the dive (fix the most certain
-//! choice, re-solve, back up), reassignment and local moves over the assignment.
+//! The search beyond rounding: repaired choices evaluated, and the dive (fix the most certain
+//! choice, re-solve, back up).
 
 use super::relaxation::{relax_all, Fixings, Sectors};
-use crate::geometry::Point;
 use crate::plan::choices::Choice;
 use crate::plan::choices::{self, assignment_is_free};
 use crate::plan::continuous::{self, Continuous};
 use crate::plan::instance::Instance;
-use continuous::better;
 
 /// Objective of a repaired choice: (squared error, time steps), lexicographic.
 pub(super) fn evaluate(inst: &Instance, choice: &Choice) -> Option<Continuous> {
@@ -167,102 +165,4 @@ pub(super) fn fixed_choice(inst: &Instance, fix: &Fixings) -> Choice {
         (0..inst.n()).collect()
     };
     choices::choice(inst, &kinds, vertex_of)
-}
-
-/// Alternate between the continuous part and the assignment: with the motion fixed, give each
-/// robot the vertex nearest its final position (Hungarian method on squared distances), re-solve,
-/// and keep going while the plan improves.
-pub(super) fn reassign(
-    inst: &Instance,
-    mut choice: Choice,
-    mut sol: Continuous,
-    rounds: usize,
-) -> (Choice, Continuous) {
-    let n = inst.n();
-    for _ in 0..rounds {
-        let mut vertex_target = vec![Point::zeros(); n];
-        for (i, &k) in choice.vertex_of.iter().enumerate() {
-            vertex_target[k] = sol.targets[i];
-        }
-        let finals: Vec<Point> = (0..n).map(|i| sol.targets[i] + sol.errors[i]).collect();
-        let w: Vec<Vec<f64>> = finals
-            .iter()
-            .map(|f| {
-                vertex_target
-                    .iter()
-                    .map(|g| -(f - g).norm_squared())
-                    .collect()
-            })
-            .collect();
-        let vertex_of = choices::assign_max(&w);
-        if vertex_of == choice.vertex_of {
-            break;
-        }
-        let next = Choice {
-            vertex_of,
-            ..choice.clone()
-        };
-        match evaluate_against(inst, &next, &sol) {
-            Some(s) if better(&s, &sol) => (choice, sol) = (next, s),
-            _ => break,
-        }
-    }
-    (choice, sol)
-}
-
-/// Local search over the assignment moves pairwise swaps cannot make in one step: 3-cycles
-/// and pairs of disjoint swaps; first improvement, within `budget` re-solves.
-pub(super) fn deeper_moves(
-    inst: &Instance,
-    mut choice: Choice,
-    mut sol: Continuous,
-    mut budget: usize,
-) -> (Choice, Continuous) {
-    let n = inst.n();
-    let moves = |v: &[usize]| -> Vec<Vec<usize>> {
-        let mut out = Vec::new();
-        for i in 0..n {
-            for j in i + 1..n {
-                for k in j + 1..n {
-                    let (a, b, d) = (v[i], v[j], v[k]);
-                    for (x, y, z) in [(d, a, b), (b, d, a)] {
-                        let mut w = v.to_vec();
-                        (w[i], w[j], w[k]) = (x, y, z);
-                        out.push(w);
-                    }
-                    for l in k + 1..n {
-                        for (p, q, r, t) in [(i, j, k, l), (i, k, j, l), (i, l, j, k)] {
-                            let mut w = v.to_vec();
-                            w.swap(p, q);
-                            w.swap(r, t);
-                            out.push(w);
-                        }
-                    }
-                }
-            }
-        }
-        out
-    };
-    let mut improved = true;
-    while improved && budget > 0 {
-        improved = false;
-        for vertex_of in moves(&choice.vertex_of) {
-            if budget == 0 {
-                break;
-            }
-            budget -= 1;
-            let c = Choice {
-                vertex_of,
-                ..choice.clone()
-            };
-            if let Some(s) = evaluate_against(inst, &c, &sol) {
-                if better(&s, &sol) {
-                    (choice, sol) = (c, s);
-                    improved = true;
-                    break;
-                }
-            }
-        }
-    }
-    (choice, sol)
 }
