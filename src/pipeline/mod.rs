@@ -330,10 +330,8 @@ fn solve_with_room(
 }
 
 /// Refits per plan step of the local search that shortens a plan ([`compact::shorten`]), for a
-/// swarm of `n` robots: 9 for two robots, 3 for more. Measured (release, `relaxed` and
-/// `exact`): at 9 two_robots gets 47 -> 45 steps and 2 of 50 generated two-robot problems a
-/// step shorter for +40 % wall time of that set; at 6 three robots get 2 of 50 a step
-/// shorter for +40 % median planning time, so they keep 3.
+/// swarm of `n` robots: 9 for two robots, 3 for more. More refits can find shorter schedules
+/// at more planning time; for larger swarms the steps they save seldom repay that time.
 fn fits_per_step(n: usize) -> usize {
     if n <= 2 {
         9
@@ -342,10 +340,8 @@ fn fits_per_step(n: usize) -> usize {
     }
 }
 
-/// The patient pass of [`shorten`] gets this fraction of a pass's fits. Measured on the
-/// library: at 1/4 and 1/8 order_change gets 73 -> 67 steps (at 1/16 68, at 1/40 72), and
-/// l_shaped_corner 34 -> 33 and reverse_w12 40 -> 38 at every share; the library's wall time
-/// +0.4 s at 1/4 against +0.9 s at 1.
+/// The patient pass of [`shorten`] gets a pass's fits divided by this: a share of them finds
+/// about the schedules all of them would, in less time; too small a share misses shorter ones.
 const PATIENT_SHARE: usize = 4;
 
 /// Shorten a plan's schedule with the same (A, B) where a shorter one passes verification and

@@ -11,13 +11,10 @@ use crate::robot::Robot;
 /// Largest swarm whose conic programs go to Clarabel as they are built; larger ones are
 /// presolved ([`crate::solver::SolverSettings::presolve`]): given starts substituted, and of
 /// each kind's workspace rows only the tightest kept, so those rows grow with the kinds, not
-/// the robots. At 100 given-start robots a whole-step variant's program has 419 variables,
-/// 408 equalities and 2,007 inequalities without, 210, 201 and 23 with it. Smaller swarms
-/// save less (9-17 % of planning time at 2 to 20 robots, 72 generated instances), and the
-/// greedy whole-step search turns Clarabel's other choice among equally good solutions into
-/// other plans, better and worse: on the maneuver library two plans longer and one failing
-/// verification, on six given-start swarms of 20 robots two plans shorter and two longer.
-/// They keep the solves their results were made with.
+/// the robots, and a large swarm's programs shrink to a fraction. Smaller swarms save less,
+/// and the greedy whole-step search turns Clarabel's other choice among equally good
+/// solutions into other plans, better and worse. They keep the solves their results were
+/// made with.
 pub const PRESOLVE_ABOVE: usize = 20;
 
 /// What the planners work on. Final target of the robot taking vertex k:

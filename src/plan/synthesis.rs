@@ -333,7 +333,7 @@ impl<'a> Builder<'a> {
     /// moves of `unit`, for verification to judge; in the open workspace an error. There the
     /// check keeps each centre its margin (the footprint's half-diagonal and a walk's zigzag)
     /// from the walls, so it refuses what verification would, and some plans a footprint
-    /// along the wall would pass (none in the committed comparison run).
+    /// along the wall would pass.
     fn fallback_split(
         &self,
         d: Point,

@@ -17,8 +17,8 @@
 //! `sin(|theta| / 2)` over that sweep range (within the limits) times the largest `|l_A .
 //! u(mean + 90)|` over that mean range, and a tumble's likewise over its cell. Every path
 //! visits a sequence of cells whose steps the grid allows, so the grid's maximum bounds the
-//! true one ([`Support::upper`]). Its excess is first order in `delta` (measured: about half
-//! of what rounding each heading to the grid would allow).
+//! true one ([`Support::upper`]). Its excess is first order in `delta`, of the order of what
+//! rounding each heading to the grid would allow.
 
 use crate::geometry::heading_vector;
 use crate::geometry::Point;
@@ -610,8 +610,8 @@ mod tests {
                 "{own_value} << {upper}"
             );
             assert!(la.dot(&support.a) + lb.dot(&support.b) >= upper - support.slack - 1e-9);
-            // About as tight as rounding each heading to the grid (measured: half as loose at
-            // the median, at most 1.005 times).
+            // About as tight as rounding each heading to the grid (its Lipschitz bound), with
+            // a margin.
             let lipschitz =
                 0.5 * 0.5f64.to_radians() * (m as f64 * la.norm() + k as f64 * lb.norm());
             assert!(

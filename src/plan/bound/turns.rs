@@ -57,10 +57,9 @@ const TURN_FREE_CELLS: usize = 1 << 20;
 /// Ratio of successive distances in [`turn_free_apart`] above which the search has stalled.
 const STALLED: f64 = 0.9;
 
-/// Most rounds of one [`turn_free_apart`] whose support is refined to a finer grid. At 6,
-/// given-n3-s18 of the comparison run (`generate --kind given --n 3 --seed 1`) lost a step of
-/// its bound (18.0 -> 17.5 s); 8 keeps it, at +0.6 s on that instance and no measurable cost
-/// on the library or on 72 other generated instances.
+/// Most rounds of one [`turn_free_apart`] whose support is refined to a finer grid: fewer can
+/// leave a bound a step short where a finer grid would prove it, more cost time where no grid
+/// does.
 const TURN_FREE_REFINES: usize = 8;
 
 /// Most rounds of [`turn_free_apart`] before it gives up.

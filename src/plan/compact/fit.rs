@@ -14,10 +14,8 @@ use argmin::solver::quasinewton::LBFGS;
 /// Room (mm) the fit keeps beyond each distance and wall limit.
 const ROOM_SLACK_MM: f64 = 1e-3;
 
-/// Smallest swarm whose fits look for close pairs on a grid rather than among every pair.
-/// Measured (one thread, generated instances): with the grid from 16 robots, 40 instances of
-/// 10 and 20 robots took 8 % more CPU time; 8 of 30 robots 16 % less; at 50 robots planning
-/// took 30 % less.
+/// Smallest swarm whose fits look for close pairs on a grid rather than among every pair: in
+/// small swarms the grid costs more than it saves; the larger the swarm, the more it saves.
 pub(super) const GRID_FROM: usize = 25;
 
 /// How far a grid looks for the pairs closer than `need` (with their slack), rounding aside.
@@ -33,10 +31,9 @@ const RESIDUAL: f64 = 1e-10;
 const FIRST_ITERS: u64 = 30;
 const PROMISING_COST: f64 = 1e-6;
 /// L-BFGS iterations after which a fit whose cost is still above [`STALLED_COST`] (a
-/// residual of 2 unit robot lengths) is given up. Measured on 50 generated three-robot
-/// problems (`relaxed`): 13,342 of 34,775 fits are that far after 10 iterations, and 6 of
-/// them would have been promising after 30; no plan of those problems (`relaxed`, `exact`)
-/// nor of the library changed, at 23 % less wall time. A cost of 1 lost hexagon_given a step.
+/// residual of 2 unit robot lengths) is given up: many fits are still that far then and
+/// hardly any of them would become promising by [`FIRST_ITERS`], so giving them up saves time;
+/// a lower cost would also give up fits that go on to find a shorter schedule.
 const EARLY_ITERS: u64 = 10;
 const STALLED_COST: f64 = 2.0;
 /// Most L-BFGS iterations of a fit's second run.

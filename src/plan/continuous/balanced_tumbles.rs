@@ -15,9 +15,9 @@ const BALANCED_VARIANTS: usize = 16;
 /// where each fractional leg would be two runs and a turn between. The along-line parts stay
 /// near the solution's (whose stations keep the walls): one leg gives to another, `c_j + t`,
 /// `c_k - t`, with the least `|t|` that balances them, over the sides and pairs; the
-/// [`BALANCED_VARIANTS`] nearest are returned (order_change: legs of 3.95, 1.70 and 1.85
-/// units make 4, 2 and 2 whole tumbles; only two of its 16 keep the walls). None where the
-/// legs are not on one line. The walk legs stay free.
+/// [`BALANCED_VARIANTS`] nearest are returned, as few of them may keep the walls (legs of
+/// 3.95, 1.70 and 1.85 units, say, make 4, 2 and 2 whole tumbles). None where the legs are not
+/// on one line. The walk legs stay free.
 pub(super) fn tilted_in_balance(legs: &[Leg], noise: f64) -> Vec<Vec<(usize, LegRule)>> {
     let tumbling: Vec<usize> = (0..legs.len())
         .filter(|&k| !legs[k].walk && legs[k].d.norm() > noise)

@@ -60,11 +60,9 @@ pub struct Relaxed {
     /// Runners-up handed on to be made in whole steps. Default 3.
     pub runners_up: usize,
     /// Largest swarm whose plans are always also tried as whole-step variants; larger swarms
-    /// get them only when none of the planner's own plans verifies. Default 50: on the 50
-    /// instances of 100 robots of the comparison run (seeds 1-25, designed and given starts)
-    /// made always, they changed no plan once the programs were presolved
-    /// ([`crate::plan::instance::PRESOLVE_ABOVE`]; without it they shortened designed-n100-s5
-    /// 10 -> 8 steps) and took 18 % of the planning time.
+    /// get them only when none of the planner's own plans verifies. Default 50: for larger
+    /// swarms, made always, they cost much planning time and seldom change a plan once the
+    /// programs are presolved ([`crate::plan::instance::PRESOLVE_ABOVE`]).
     pub variants_up_to: usize,
     /// Largest swarm whose exact plan, when it is still more than `gap_tolerance` above the
     /// relaxation's bound after the search, is checked against the other choices in the
@@ -79,11 +77,10 @@ pub struct Relaxed {
     /// Most continuous solves that check makes. Default 40.
     pub best_first_solves: usize,
     /// Smallest swarm with given starts (up to `best_first_up_to` robots) that is planned as
-    /// `exact` plans it when no choice reaches the targets exactly. Default 4: in the
-    /// committed comparison run the rounding and its moves stopped more than 1 % above
-    /// `exact`'s error on four instances of 4 to 6 robots, and on none of 3 robots, where they
-    /// are also faster and once more accurate than `exact`'s enumeration, whose linearised
-    /// error solves stop higher there (given-n3-s7: RMS error 21.54 against 22.72 mm).
+    /// `exact` plans it when no choice reaches the targets exactly. Default 4: from 4 robots
+    /// the rounding and its moves can stop well above `exact`'s error; below, they are faster
+    /// and about as accurate as `exact`'s enumeration, whose linearised error solves can stop
+    /// higher there.
     pub least_errors_from: usize,
 }
 
@@ -396,11 +393,10 @@ impl Planner for Relaxed {
         };
         // Local search over the neighbours (first improvement), within the budget, unless the
         // bound is met. An approximate plan's bound is its error's alone: in small swarms the
-        // search goes on for shorter plans of as little error (given-n3-s15 of the comparison
-        // run: two vertices swapped, the same error, 47.7 -> 40.6 steps in the continuous
-        // model), and the choice that met the bound stays an option, for when what the search
-        // finds fails in whole steps (given-n3-s7: less error, but its plan left the
-        // workspace).
+        // search goes on for shorter plans of as little error (two vertices swapped can keep
+        // the error and shorten the plan), and the choice that met the bound stays an option,
+        // for when what the search finds fails in whole steps (a choice of less error can
+        // still give a plan that leaves the workspace).
         let error_only = sol.error_sq > 0.0 && n <= self.best_first_up_to;
         let met = closes_gap(&Some((choice.clone(), sol.clone())));
         let fallback = (met && error_only).then(|| (choice.clone(), sol.clone()));

@@ -517,9 +517,9 @@ const LAZY_TOLERANCE: f64 = 1e-6;
 
 /// The `need` best sectors' relaxations for designed starts under a fixed assignment, best
 /// first, without solving every sector: each sector first gets a lower bound, its program over
-/// the slots of the pattern's extreme vertices only ([`relax_over`], a few milliseconds where
-/// the whole program takes hundreds at 1,000 robots); sectors are then solved whole in the
-/// order of their bounds, `need` at a time, until every sector left has a bound within
+/// the slots of the pattern's extreme vertices only ([`relax_over`], far cheaper than the
+/// whole program in a large swarm); sectors are then solved whole in the order of their
+/// bounds, `need` at a time, until every sector left has a bound within
 /// [`LAZY_TOLERANCE`] of the `need`-th best time solved. Also returns the least bound of the
 /// sectors left (none when none is left): with the best time solved, the least time over all
 /// sectors is at least the smaller of the two. Where the least bound's solution walks not at
