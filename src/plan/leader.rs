@@ -9,8 +9,7 @@
 //! start is `q_i - s_i A`. The pattern keeps the middle of its pose bounds and robot k takes
 //! vertex k. What the baseline misses it reports as error or failure, honestly.
 
-use super::choices::robot_of_kind;
-use super::choices::Choice;
+use super::choices::{robot_of_kind, Choice};
 use super::continuous::{Continuous, Leg};
 use super::instance::Instance;
 use super::{Candidate, PlanError, Planner};

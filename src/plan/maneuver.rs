@@ -8,8 +8,7 @@
 //! least time; the best chain wins. Robot choices (separations, assignment), where the problem
 //! leaves any, come from the `relaxed` planner.
 
-use super::choices::Choice;
-use super::choices::{self, assignment_is_free, open_slots};
+use super::choices::{self, assignment_is_free, open_slots, Choice};
 use super::continuous::{self, Continuous, ContinuousFailure, LEG_KINDS};
 use super::instance::Instance;
 use super::pose;

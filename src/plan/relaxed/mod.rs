@@ -23,8 +23,7 @@
 mod relaxation;
 mod search;
 
-use super::choices::Choice;
-use super::choices::{self, assignment_is_free, open_slots};
+use super::choices::{self, assignment_is_free, open_slots, Choice};
 use super::continuous::{self, Continuous};
 use super::enumeration;
 use super::instance::Instance;

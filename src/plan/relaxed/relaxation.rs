@@ -3,8 +3,7 @@
 
 use crate::geometry::heading_vector;
 use crate::geometry::Point;
-use crate::plan::choices::Choice;
-use crate::plan::choices::{self, assignment_is_free, open_slots};
+use crate::plan::choices::{self, assignment_is_free, open_slots, Choice};
 use crate::plan::instance::Instance;
 use crate::plan::pose::{self, min_radius, start_in_region, EXACT_ERROR_SQ};
 use crate::solver::{Linear, Program, SolveStatus};

@@ -2,8 +2,7 @@
 //! choice, re-solve, back up).
 
 use super::relaxation::{relax_all, Fixings, Sectors};
-use crate::plan::choices::Choice;
-use crate::plan::choices::{self, assignment_is_free};
+use crate::plan::choices::{self, assignment_is_free, Choice};
 use crate::plan::continuous::{self, Continuous};
 use crate::plan::instance::Instance;
 
