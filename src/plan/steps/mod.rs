@@ -34,7 +34,7 @@ pub struct StepLimits {
 pub struct CoreSettings {
     /// Primitives beyond the bound tried before the core gives up (default 6).
     pub extra_steps: usize,
-    /// Guesses fitted per length and turn count, the closest first (default 12).
+    /// Guesses fitted per length and turn count, the closest first (default 24).
     pub fits_per_length: usize,
     /// Largest distance (unit robot) from the target that counts as on it (default 1e-11).
     pub tolerance: f64,
@@ -44,11 +44,15 @@ impl Default for CoreSettings {
     fn default() -> Self {
         CoreSettings {
             extra_steps: 6,
-            fits_per_length: 12,
+            fits_per_length: 24,
             tolerance: 1e-11,
         }
     }
 }
+
+/// Guesses ranked by their room, per guess fitted: the rest, farther from the target, are
+/// dropped before their room is measured.
+const RANKED_PER_FIT: usize = 4;
 
 /// Distance below which a displacement counts as none (unit robot).
 const NONE: f64 = 1e-9;
@@ -171,7 +175,10 @@ pub fn reach(
                     pool.extend(guesses((a, b), heading_deg, &runs, pivots, turns, sweeps));
                 }
             }
-            // Closest first, counting how far each breaks the room.
+            // Closest first, counting how far each breaks the room (for the closest
+            // `RANKED_PER_FIT` times as many as are fitted: the room costs more than the miss).
+            pool.sort_by(|x, y| x.miss.total_cmp(&y.miss));
+            pool.truncate(RANKED_PER_FIT * settings.fits_per_length);
             for g in &mut pool {
                 g.miss += g.shape.violation(heading_deg, &g.z, sweeps, room);
             }
