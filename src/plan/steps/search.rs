@@ -319,15 +319,22 @@ fn guess(
 
 /// What a walk of `steps` steps from frame heading `w` adds to A and to the heading.
 fn walk_reach(w: f64, end: f64, sign: f64, mu: f64, nu: f64, steps: usize) -> (Point, f64) {
-    let (mut a, mut h, mut e, mut s) = (Point::zeros(), w, end, sign);
+    // The steps alternate two rotations, so two sines serve the whole walk.
+    let rotation = |deg: f64| {
+        let (s, c) = deg.to_radians().sin_cos();
+        move |v: Point| Point::new(c * v.x - s * v.y, s * v.x + c * v.y)
+    };
+    let (odd, even) = (rotation(sign * mu), rotation(-sign * nu));
+    let (mut a, mut u, mut e) = (Point::zeros(), unit(w), end);
     for j in 0..steps {
-        let theta = s * if j % 2 == 0 { mu } else { nu };
-        a += 0.5 * e * (unit(h + theta) - unit(h));
-        h += theta;
+        let next = if j % 2 == 0 { odd(u) } else { even(u) };
+        a += 0.5 * e * (next - u);
+        u = next;
         e = -e;
-        s = -s;
     }
-    (a, h - w)
+    let q = (steps / 2) as f64;
+    let turned = sign * (mu * (q + (steps % 2) as f64) - nu * q);
+    (a, turned)
 }
 
 /// `x` wrapped into (-180, 180].

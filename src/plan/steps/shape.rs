@@ -144,7 +144,9 @@ impl Shape {
         self.knobs.len() - 1
     }
 
-    fn ops(&self, z: &[f64], sweeps: &Sweeps) -> Vec<Op> {
+    /// The shape's primitives; with `inside`, their rotations at every sample, else only at
+    /// their ends.
+    fn ops(&self, z: &[f64], sweeps: &Sweeps, inside: bool) -> Vec<Op> {
         // Per knob: its heading change and the rotations by its sample fractions.
         let table: Vec<(f64, [(f64, f64); 4])> = self
             .knobs
@@ -158,8 +160,12 @@ impl Shape {
                 (
                     turn,
                     SAMPLES.map(|f| {
-                        let (s, c) = (f * turn).to_radians().sin_cos();
-                        (c, s)
+                        if inside || f == 1.0 {
+                            let (s, c) = (f * turn).to_radians().sin_cos();
+                            (c, s)
+                        } else {
+                            (1.0, 0.0)
+                        }
                     }),
                 )
             })
@@ -219,7 +225,7 @@ impl Shape {
     /// (A, B) reached from frame heading `w0` with raw knob values `z`.
     pub fn reach(&self, w0: f64, z: &[f64], sweeps: &Sweeps) -> (Point, Point) {
         let (mut a, mut b, mut u) = (Point::zeros(), Point::zeros(), unit(w0));
-        for op in self.ops(z, sweeps) {
+        for op in self.ops(z, sweeps, false) {
             let next = turned(u, op.rot[3]);
             match op.kind {
                 OpKind::Pivot { end } => a += 0.5 * end * (next - u),
@@ -239,7 +245,7 @@ impl Shape {
         }
         let (mut a, mut b, mut u) = (Point::zeros(), Point::zeros(), unit(w0));
         let mut total = 0.0;
-        for op in self.ops(z, sweeps) {
+        for op in self.ops(z, sweeps, false) {
             let next = turned(u, op.rot[3]);
             match op.kind {
                 OpKind::Pivot { end } => a += 0.5 * end * (next - u),
@@ -265,7 +271,7 @@ impl Shape {
     ) -> (DVector<f64>, DMatrix<f64>) {
         let n = self.knobs.len();
         let rows = 4 + room.constraints();
-        let ops = self.ops(z, sweeps);
+        let ops = self.ops(z, sweeps, !room.is_empty());
         let rad = std::f64::consts::PI / 180.0;
         let (mut a, mut b, mut u) = (Point::zeros(), Point::zeros(), unit(w0));
         let mut dw = vec![0.0; n];
@@ -287,7 +293,13 @@ impl Shape {
             match op.kind {
                 OpKind::Pivot { end } => {
                     let (u0, du0) = (u, perp(u) * rad);
-                    for (&f, &rot) in SAMPLES.iter().zip(&op.rot) {
+                    // Without a room only the step's end matters.
+                    let from = if room.is_empty() {
+                        SAMPLES.len() - 1
+                    } else {
+                        0
+                    };
+                    for (&f, &rot) in SAMPLES.iter().zip(&op.rot).skip(from) {
                         let uf = turned(u0, rot);
                         sa = a + 0.5 * end * (uf - u0);
                         let duf = perp(uf) * rad;
@@ -304,7 +316,7 @@ impl Shape {
                 }
                 OpKind::Run { count, sense } => {
                     let (u0, du0) = (u, perp(u) * rad);
-                    for j in 0..count {
+                    for j in (0..count).filter(|_| !room.is_empty()) {
                         for f in [0.5, 1.0] {
                             let along = sense * (j as f64 + f);
                             let sb = b + along * u0;
@@ -382,25 +394,29 @@ impl Shape {
         }
         // First the target alone, then, where that breaks the room, the room too from there:
         // the room's residuals pull a fit from afar into minima off the target.
+        // The target alone is first fitted briefly: a fit that is not near it by then is
+        // dropped (most shapes of a length too short for the target end far from it).
         let free = Room::default();
         let mut z = z0;
-        for within in [&free, room] {
-            let problem = Fit {
-                shape: self,
-                w0,
-                sweeps,
-                goal,
-                room: within,
-                z: DVector::from_vec(z),
-            };
+        let stages = [
+            (&free, SCREEN_PATIENCE, SCREEN_MISS),
+            (&free, FIT_PATIENCE, tol),
+            (room, FIT_PATIENCE, tol),
+        ];
+        for (within, patience, within_miss) in stages {
+            let problem = Fit::new(self, w0, sweeps, goal, within, z);
             let (done, _report) = LevenbergMarquardt::new()
-                .with_patience(FIT_PATIENCE)
+                .with_patience(patience)
                 .with_tol(1e-15)
                 .minimize(problem);
             z = done.z.iter().copied().collect();
             let (a, b) = self.reach(w0, &z, sweeps);
-            if (a - goal.0).norm() + (b - goal.1).norm() > tol || !z.iter().all(|v| v.is_finite()) {
+            let miss = (a - goal.0).norm() + (b - goal.1).norm();
+            if miss > within_miss || !z.iter().all(|v| v.is_finite()) {
                 return None;
+            }
+            if miss > tol {
+                continue;
             }
             if self.keeps(w0, &z, sweeps, room) {
                 return Some(z);
@@ -421,7 +437,7 @@ impl Shape {
                 -geometric
             }
         };
-        for op in self.ops(z, sweeps) {
+        for op in self.ops(z, sweeps, false) {
             match op.kind {
                 OpKind::Pivot { end } => {
                     let end = if real(end, flips) > 0.0 {
@@ -511,6 +527,11 @@ impl Room {
 /// Most evaluations of one fit, in multiples of the knobs plus one (the crate's patience).
 const FIT_PATIENCE: usize = 12;
 
+/// Patience of the first, brief fit of the target alone, and the largest distance from the
+/// target (unit robot) at which a fit goes on after it.
+const SCREEN_PATIENCE: usize = 3;
+const SCREEN_MISS: f64 = 1e-2;
+
 struct Fit<'a> {
     shape: &'a Shape,
     w0: f64,
@@ -518,13 +539,29 @@ struct Fit<'a> {
     goal: (Point, Point),
     room: &'a Room,
     z: DVector<f64>,
+    /// The residuals and Jacobian at `z`: one forward pass makes both.
+    at_z: (DVector<f64>, DMatrix<f64>),
 }
 
-impl Fit<'_> {
-    fn evaluate(&self) -> (DVector<f64>, DMatrix<f64>) {
-        let z = self.z.as_slice();
-        self.shape
-            .residuals_and_jacobian(self.w0, z, self.sweeps, self.goal, self.room)
+impl<'a> Fit<'a> {
+    fn new(
+        shape: &'a Shape,
+        w0: f64,
+        sweeps: &'a Sweeps,
+        goal: (Point, Point),
+        room: &'a Room,
+        z: Vec<f64>,
+    ) -> Self {
+        let at_z = shape.residuals_and_jacobian(w0, &z, sweeps, goal, room);
+        Fit {
+            shape,
+            w0,
+            sweeps,
+            goal,
+            room,
+            z: DVector::from_vec(z),
+            at_z,
+        }
     }
 }
 
@@ -535,6 +572,13 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Fit<'_> {
 
     fn set_params(&mut self, z: &DVector<f64>) {
         self.z.copy_from(z);
+        self.at_z = self.shape.residuals_and_jacobian(
+            self.w0,
+            self.z.as_slice(),
+            self.sweeps,
+            self.goal,
+            self.room,
+        );
     }
 
     fn params(&self) -> DVector<f64> {
@@ -542,11 +586,11 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Fit<'_> {
     }
 
     fn residuals(&self) -> Option<DVector<f64>> {
-        Some(self.evaluate().0)
+        Some(self.at_z.0.clone())
     }
 
     fn jacobian(&self) -> Option<DMatrix<f64>> {
-        Some(self.evaluate().1)
+        Some(self.at_z.1.clone())
     }
 }
 
