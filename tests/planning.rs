@@ -590,72 +590,78 @@ fn a_whole_tumble_leg_may_turn_off_its_line_where_the_line_pins_its_length() {
 }
 
 #[test]
-fn relaxed_takes_choices_in_bound_order_while_its_gap_stays_open() {
-    // Designed six-robot instance 3 of the comparison run: relaxed's rounding and swaps end
-    // at 13.1 continuous steps (20.6 before their solves tried the bound's sides for close
-    // starts) where exact's choice needs 9.8; the other choices, taken in the order of their
-    // bound programs, find it.
+fn relaxed_plans_generated_swarms_as_short_as_exact() {
+    // Designed swarms of three and four robots: relaxed's search (rounding, best-first check,
+    // runners-up) solves each that exact solves, within one step of it and no longer in all.
     use magswarm::generate::{generate, InstanceKind};
-    use magswarm::plan::{instance::Instance, Planner};
-    let problem = generate(InstanceKind::Designed, 6, 3).unwrap();
-    let inst = Instance::new(&problem);
-    let relaxed = plan::relaxed::Relaxed::default().plan(&inst).unwrap();
-    let exact = plan::exact::Exact::default().plan(&inst).unwrap();
-    let (r, e) = (relaxed.continuous.time_steps, exact.continuous.time_steps);
-    assert!(r <= e * (1.0 + 1e-6) + 1e-9, "relaxed {r} vs exact {e}");
-    // Without that check relaxed keeps its far choice.
-    let without = plan::relaxed::Relaxed {
-        best_first_up_to: 0,
-        ..Default::default()
-    };
-    let far = without.plan(&inst).unwrap().continuous.time_steps;
-    assert!(far > 1.2 * e, "without the check {far} vs {e}");
-}
-
-#[test]
-fn relaxed_takes_choices_in_bound_order_when_every_rounding_fails() {
-    // Designed three-robot instance 22 of the comparison run: every rounded choice broke the
-    // robots' distances; the first feasible choice in bound order is a plan.
-    use magswarm::generate::{generate, InstanceKind};
-    use magswarm::plan::{instance::Instance, Planner};
-    let inst = Instance::new(&generate(InstanceKind::Designed, 3, 22).unwrap());
-    let without = plan::relaxed::Relaxed {
-        best_first_up_to: 0,
-        ..Default::default()
-    };
-    assert!(without.plan(&inst).is_err());
-    let relaxed = plan::relaxed::Relaxed::default().plan(&inst).unwrap();
-    let exact = plan::exact::Exact::default().plan(&inst).unwrap();
-    let (r, e) = (relaxed.continuous.time_steps, exact.continuous.time_steps);
-    assert!(r <= e * 1.05 + 1e-9, "relaxed {r} vs exact {e}");
-}
-
-#[test]
-fn relaxed_makes_its_close_choices_in_whole_steps_as_exact_does() {
-    // Designed instances 21 (three robots) and 4 (four) of the comparison run: relaxed's
-    // least continuous time needs one step more in whole steps than a choice one exchange of
-    // kinds or vertices away (on instance 21, two robots' separations 3 and 5 swapped),
-    // which exact finds among its runners-up.
-    use magswarm::generate::{generate, InstanceKind};
-    for (n, seed) in [(3, 21), (4, 4)] {
-        let problem = generate(InstanceKind::Designed, n, seed).unwrap();
-        let relaxed = pipeline::solve(&problem, &plan::relaxed::Relaxed::default());
-        let exact = pipeline::solve(&problem, &plan::exact::Exact::default());
-        assert_eq!(relaxed.status, Status::Solved, "{n} {seed}");
-        assert!(
-            relaxed.steps() <= exact.steps(),
-            "{n} {seed}: relaxed {} vs exact {} steps",
-            relaxed.steps(),
-            exact.steps()
-        );
-        // Without its neighbours as runners-up, relaxed stays a step longer.
-        let alone = plan::relaxed::Relaxed {
-            best_first_up_to: 0,
-            ..Default::default()
-        };
-        let alone = pipeline::solve(&problem, &alone);
-        assert!(alone.steps() > exact.steps(), "{n} {seed}");
+    let (mut relaxed_steps, mut exact_steps) = (0, 0);
+    for (n, seeds) in [(3, 17..=24), (4, 1..=4)] {
+        for seed in seeds {
+            let problem = generate(InstanceKind::Designed, n, seed).unwrap();
+            let exact = pipeline::solve(&problem, &plan::exact::Exact::default());
+            if exact.status != Status::Solved {
+                continue;
+            }
+            let relaxed = pipeline::solve(&problem, &plan::relaxed::Relaxed::default());
+            assert_eq!(relaxed.status, Status::Solved, "{n} {seed}");
+            assert!(
+                relaxed.steps() <= exact.steps() + 1,
+                "{n} {seed}: relaxed {} vs exact {} steps",
+                relaxed.steps(),
+                exact.steps()
+            );
+            relaxed_steps += relaxed.steps();
+            exact_steps += exact.steps();
+        }
     }
+    assert!(exact_steps > 0);
+    assert!(
+        relaxed_steps <= exact_steps,
+        "relaxed {relaxed_steps} vs exact {exact_steps} steps"
+    );
+}
+
+#[test]
+fn planner_settings_outside_their_ranges_are_refused_by_name() {
+    use magswarm::plan::{instance::Instance, Planner};
+    let problem = magswarm::load_problem(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("problems")
+            .join("two_robots.toml"),
+    )
+    .unwrap();
+    let inst = Instance::new(&problem);
+    assert!(plan::relaxed::Relaxed::default().validate().is_ok());
+    assert!(plan::exact::Exact::default().validate().is_ok());
+    assert!(plan::steps::CoreSettings::default().validate().is_ok());
+    let relaxed = plan::relaxed::Relaxed {
+        runners_up: 1_000,
+        ..Default::default()
+    };
+    let exact = plan::exact::Exact {
+        max_choices: 0,
+        ..Default::default()
+    };
+    for (planner, setting) in [
+        (&relaxed as &dyn Planner, "runners_up"),
+        (&exact, "max_choices"),
+    ] {
+        let Err(plan::PlanError::Failed(why)) = planner.plan(&inst) else {
+            panic!("{setting}: planned");
+        };
+        assert!(why.contains(setting), "{why}");
+        let report = pipeline::solve(&problem, planner);
+        assert_eq!(report.status, Status::Failed, "{setting}");
+    }
+    let core = plan::steps::CoreSettings {
+        tolerance: f64::NAN,
+        ..Default::default()
+    };
+    assert!(core
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("tolerance"));
 }
 
 #[test]

@@ -5,27 +5,45 @@
 use super::choices::open_slots;
 use super::enumeration::{all_choices, candidate, least_errors};
 use super::instance::Instance;
+use super::settings::{at_most, within, SettingsError, MAX_RUNNERS_UP};
 use super::{Candidate, PlanError, Planner};
 
-/// Settings of the exact planner.
+/// Settings of the exact planner, each with its default; [`Exact::validate`] checks them.
 #[derive(Debug, Clone)]
 pub struct Exact {
-    /// Most discrete choices enumerated; beyond it the best found is returned, marked as cut.
-    /// Default 50,000.
+    /// Most discrete choices enumerated, from 1 to [`MAX_CHOICES`]; beyond it the best found
+    /// is returned, marked as cut. Default 50,000.
     pub max_choices: usize,
-    /// Largest swarm enumerated; larger problems are reported `too large`. Default 12.
+    /// Largest swarm enumerated, from 1 to [`MAX_ROBOTS`]; larger problems are reported
+    /// `too large`. Default 12.
     pub max_robots: usize,
-    /// Runners-up handed on to be made in whole steps. Default 3.
+    /// Runners-up handed on to be made in whole steps, at most
+    /// [`MAX_RUNNERS_UP`]. Default 3.
     pub runners_up: usize,
 }
+
+/// Most choices an enumeration may list (each is held while the bound orders them).
+pub const MAX_CHOICES: usize = 1_000_000;
+
+/// Largest swarm exact may enumerate: the assignments alone grow as n!.
+pub const MAX_ROBOTS: usize = 12;
 
 impl Default for Exact {
     fn default() -> Self {
         Exact {
             max_choices: 50_000,
-            max_robots: 12,
+            max_robots: MAX_ROBOTS,
             runners_up: 3,
         }
+    }
+}
+
+impl Exact {
+    /// Whether every setting is within its documented range.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        within("max_choices", self.max_choices, 1, MAX_CHOICES)?;
+        within("max_robots", self.max_robots, 1, MAX_ROBOTS)?;
+        at_most("runners_up", self.runners_up, MAX_RUNNERS_UP)
     }
 }
 
@@ -56,6 +74,9 @@ impl Planner for Exact {
     }
 
     fn refuses(&self, inst: &Instance) -> Option<PlanError> {
+        if let Err(e) = self.validate() {
+            return Some(PlanError::Failed(e.to_string()));
+        }
         (inst.n() > self.max_robots).then(|| {
             PlanError::TooLarge(format!(
                 "too large for exact (n = {}, limit {})",

@@ -17,6 +17,7 @@ pub mod path;
 pub mod pose;
 pub mod regions;
 pub mod relaxed;
+pub mod settings;
 pub mod steps;
 pub mod synthesis;
 pub(crate) mod turn_free;

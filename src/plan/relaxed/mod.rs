@@ -28,81 +28,83 @@ use super::continuous::{self, Continuous};
 use super::enumeration;
 use super::instance::Instance;
 use super::pose::EXACT_ERROR_SQ;
+use super::settings::{at_most, SettingsError, MAX_RUNNERS_UP};
 use super::{Candidate, Pass, PlanError, Planner, Stop};
 use crate::robot::Robot;
 use continuous::better;
 use relaxation::{relax_all, relax_lazily, round, Fixings, Sectors};
 use search::{dive, evaluate, evaluate_against, failure, fixed_choice};
 
-/// Settings of the relaxed planner.
+/// Settings of the relaxed planner, each with its default; [`Relaxed::validate`] checks them.
 #[derive(Debug, Clone)]
 pub struct Relaxed {
-    /// Sectors the full circle of directions is split into (each < 180 degrees). Default 8.
-    pub sectors: usize,
-    /// Sectors whose solutions are rounded and repaired. Default 2.
-    pub rounded: usize,
-    /// Swarms of at most this many robots round every sector instead. Default 6.
-    pub round_every_sector_up_to: usize,
-    /// Most continuous re-solves spent on pairwise swaps and on exchanging a robot's kind for
-    /// another the inventory holds. Default 40.
-    pub swap_budget: usize,
-    /// A plan within this relative distance of the relaxation's bound closes the gap (no dive,
-    /// no swaps; an approximate plan of up to `best_first_up_to` robots is still swapped for
-    /// one of as little error in less time, which its error bound does not cover). Default
-    /// 0.01.
-    pub gap_tolerance: f64,
-    /// Largest swarm the planner dives for (branches on the discrete choices); larger ones only
-    /// round. Default 12.
-    pub dive_max_robots: usize,
-    /// Relaxations a dive may solve, per robot (plus one). Default 4.
-    pub dive_solves_per_robot: usize,
-    /// Runners-up handed on to be made in whole steps. Default 3.
+    /// Runners-up handed on to be made in whole steps, at most [`MAX_RUNNERS_UP`]. Default 3.
     pub runners_up: usize,
-    /// Largest swarm whose plans are always also tried as whole-step variants; larger swarms
-    /// get them only when none of the planner's own plans verifies. Default 50: for larger
-    /// swarms, made always, they cost much planning time and seldom change a plan once the
-    /// programs are presolved ([`crate::plan::instance::PRESOLVE_ABOVE`]).
-    pub variants_up_to: usize,
-    /// Largest swarm whose exact plan, when it is still more than `gap_tolerance` above the
+    /// Largest swarm whose exact plan, when it is still more than [`GAP_TOLERANCE`] above the
     /// relaxation's bound after the search, is checked against the other choices in the
     /// order of their own bound programs (as `exact` takes them) until their bounds pass it;
     /// and whose exact choice's neighbours are runners-up, every runner-up made in whole
-    /// steps and shortened. Default 6.
+    /// steps and shortened. At most [`super::exact::MAX_ROBOTS`]; 0 turns that off.
+    /// Default 6.
     pub best_first_up_to: usize,
-    /// Most choices that check lists (the first of `exact`'s list). Default 20,000.
-    pub best_first_choices: usize,
-    /// Most bound programs that check solves. Default 1,000.
-    pub best_first_bounds: usize,
-    /// Most continuous solves that check makes. Default 40.
-    pub best_first_solves: usize,
-    /// Smallest swarm with given starts (up to `best_first_up_to` robots) that is planned as
-    /// `exact` plans it when no choice reaches the targets exactly. Default 4: from 4 robots
-    /// the rounding and its moves can stop well above `exact`'s error; below, they are faster
-    /// and about as accurate as `exact`'s enumeration, whose linearised error solves can stop
-    /// higher there.
-    pub least_errors_from: usize,
+    /// Largest swarm the planner dives for (branches on the discrete choices); larger ones
+    /// only round. Default 12.
+    pub dive_max_robots: usize,
 }
 
 impl Default for Relaxed {
     fn default() -> Self {
         Relaxed {
-            sectors: 8,
-            rounded: 2,
-            round_every_sector_up_to: 6,
-            swap_budget: 40,
-            gap_tolerance: 0.01,
-            dive_max_robots: 12,
-            dive_solves_per_robot: 4,
             runners_up: 3,
-            variants_up_to: 50,
             best_first_up_to: 6,
-            best_first_choices: 20_000,
-            best_first_bounds: 1_000,
-            best_first_solves: 40,
-            least_errors_from: 4,
+            dive_max_robots: 12,
         }
     }
 }
+
+impl Relaxed {
+    /// Whether every setting is within its documented range.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        at_most("runners_up", self.runners_up, MAX_RUNNERS_UP)?;
+        at_most(
+            "best_first_up_to",
+            self.best_first_up_to,
+            super::exact::MAX_ROBOTS,
+        )
+    }
+}
+
+/// Sectors the full circle of directions is split into (each < 180 degrees).
+const SECTORS: usize = 8;
+/// Sectors whose solutions are rounded and repaired.
+const ROUNDED: usize = 2;
+/// Swarms of at most this many robots round every sector instead.
+const ROUND_EVERY_SECTOR_UP_TO: usize = 6;
+/// Most continuous re-solves spent on pairwise swaps and on exchanging a robot's kind for
+/// another the inventory holds.
+const SWAP_BUDGET: usize = 40;
+/// A plan within this relative distance of the relaxation's bound closes the gap (no dive,
+/// no swaps; an approximate plan of up to `best_first_up_to` robots is still swapped for one
+/// of as little error in less time, which its error bound does not cover).
+const GAP_TOLERANCE: f64 = 0.01;
+/// Relaxations a dive may solve, per robot (plus one).
+const DIVE_SOLVES_PER_ROBOT: usize = 4;
+/// Largest swarm whose plans are always also tried as whole-step variants; larger swarms get
+/// them only when none of the planner's own plans verifies: made always, they cost much
+/// planning time and seldom change a plan once the programs are presolved
+/// ([`crate::plan::instance::PRESOLVE_ABOVE`]).
+const VARIANTS_UP_TO: usize = 50;
+/// Most choices the best-first check lists (the first of `exact`'s list).
+const BEST_FIRST_CHOICES: usize = 20_000;
+/// Most bound programs the best-first check solves.
+const BEST_FIRST_BOUNDS: usize = 1_000;
+/// Most continuous solves the best-first check makes.
+const BEST_FIRST_SOLVES: usize = 40;
+/// Smallest swarm with given starts (up to `best_first_up_to` robots) that is planned as
+/// `exact` plans it when no choice reaches the targets exactly: from 4 robots the rounding
+/// and its moves can stop well above `exact`'s error; below, they are faster and about as
+/// accurate as `exact`'s enumeration, whose linearised error solves can stop higher there.
+const LEAST_ERRORS_FROM: usize = 4;
 
 /// Up to three runners-up from `pool`: distinct from `chosen`, of its error class, best time
 /// first.
@@ -186,7 +188,7 @@ impl Relaxed {
         if !continuous::first_round_relaxes(inst) {
             return None;
         }
-        let (all, _) = enumeration::all_choices(inst, self.best_first_choices);
+        let (all, _) = enumeration::all_choices(inst, BEST_FIRST_CHOICES);
         let refs: Vec<&Choice> = all.iter().collect();
         let mut order = enumeration::BoundOrder::new(inst, &refs, true);
         let surcharge = 1.0 + continuous::OPTIONAL_SURCHARGE;
@@ -197,8 +199,8 @@ impl Relaxed {
             let passed =
                 |t: &Continuous| value.is_some_and(|v| v - 1e-6 > t.time_steps * surcharge + 1e-9);
             if to_beat.is_some_and(passed)
-                || solves >= self.best_first_solves
-                || order.solved() > self.best_first_bounds
+                || solves >= BEST_FIRST_SOLVES
+                || order.solved() > BEST_FIRST_BOUNDS
                 || inst.out_of_time()
             {
                 break;
@@ -222,7 +224,13 @@ impl Planner for Relaxed {
     }
 
     fn whole_step_variants(&self) -> Option<usize> {
-        Some(self.variants_up_to)
+        Some(VARIANTS_UP_TO)
+    }
+
+    fn refuses(&self, _inst: &Instance) -> Option<PlanError> {
+        self.validate()
+            .err()
+            .map(|e| PlanError::Failed(e.to_string()))
     }
 
     /// For swarms of up to `best_first_up_to` robots, every runner-up (as `exact`): whole
@@ -245,6 +253,9 @@ impl Planner for Relaxed {
     }
 
     fn plan(&self, inst: &Instance) -> Result<Candidate, PlanError> {
+        if let Some(e) = self.refuses(inst) {
+            return Err(e);
+        }
         let n = inst.n();
         let open = open_slots(inst);
         if open.len() > inst.kinds.iter().map(|k| k.count).sum::<usize>() {
@@ -276,10 +287,10 @@ impl Planner for Relaxed {
         // choice's least error, taken in the order of its closed-form floor and pruned by it,
         // costs less than the rounding and its moves, which can stop far from the most
         // accurate choice; then the plan is exact's.
-        if (self.least_errors_from..=self.best_first_up_to).contains(&n)
+        if (LEAST_ERRORS_FROM..=self.best_first_up_to).contains(&n)
             && inst.slots.iter().any(|s| s.start.is_some())
         {
-            let (all, whole) = enumeration::all_choices(inst, self.best_first_choices);
+            let (all, whole) = enumeration::all_choices(inst, BEST_FIRST_CHOICES);
             let least = enumeration::least_errors(inst, &all, f64::INFINITY);
             let min = (least.0.iter().flatten())
                 .filter_map(|r| r.as_ref().ok())
@@ -297,7 +308,7 @@ impl Planner for Relaxed {
                 }
             }
         }
-        let sec = Sectors::new(inst, self.sectors);
+        let sec = Sectors::new(inst, SECTORS);
         let equal_tumbles = {
             let ts: Vec<f64> = inst
                 .kinds
@@ -308,10 +319,10 @@ impl Planner for Relaxed {
         };
         // Past the swarms whose every sector is rounded, designed starts under a fixed
         // assignment solve only the sectors that can be among the best.
-        let rounded = if n <= self.round_every_sector_up_to {
+        let rounded = if n <= ROUND_EVERY_SECTOR_UP_TO {
             usize::MAX
         } else {
-            self.rounded
+            ROUNDED
         };
         let lazy = rounded != usize::MAX && !assign && inst.slots.iter().all(|s| s.start.is_none());
         let (relaxations, unsolved_bound) = if lazy {
@@ -357,10 +368,8 @@ impl Planner for Relaxed {
         }
         let closes_gap = |b: &Option<(Choice, Continuous)>| {
             b.as_ref().is_some_and(|(_, s)| match time_bound {
-                Some(t) if s.error_sq == 0.0 => {
-                    s.time_steps <= t * (1.0 + self.gap_tolerance) + 1e-9
-                }
-                _ => s.error_sq <= error_bound * (1.0 + self.gap_tolerance) + 1e-9,
+                Some(t) if s.error_sq == 0.0 => s.time_steps <= t * (1.0 + GAP_TOLERANCE) + 1e-9,
+                _ => s.error_sq <= error_bound * (1.0 + GAP_TOLERANCE) + 1e-9,
             })
         };
         // Each improvement below runs only while the budget lasts.
@@ -372,7 +381,7 @@ impl Planner for Relaxed {
             stop == Stop::Complete
         };
         if !closes_gap(&best) && n <= self.dive_max_robots && time_left() {
-            if let Some(fix) = dive(inst, &sec, self.dive_solves_per_robot * (n + 1)) {
+            if let Some(fix) = dive(inst, &sec, DIVE_SOLVES_PER_ROBOT * (n + 1)) {
                 if consider(fixed_choice(inst, &fix), &mut best) {
                     found_by = Pass::Dive;
                 }
@@ -399,11 +408,7 @@ impl Planner for Relaxed {
         let error_only = sol.error_sq > 0.0 && n <= self.best_first_up_to;
         let met = closes_gap(&Some((choice.clone(), sol.clone())));
         let fallback = (met && error_only).then(|| (choice.clone(), sol.clone()));
-        let mut budget = if met && !error_only {
-            0
-        } else {
-            self.swap_budget
-        };
+        let mut budget = if met && !error_only { 0 } else { SWAP_BUDGET };
         let mut improved = true;
         while improved && budget > 0 && time_left() {
             improved = false;

@@ -14,6 +14,7 @@ pub mod goal;
 pub mod search;
 pub mod shape;
 
+use super::settings::{at_most, positive_up_to, within, SettingsError};
 use crate::geometry::Point;
 use crate::motion::Schedule;
 use search::{guesses, run_options};
@@ -39,6 +40,28 @@ pub struct CoreSettings {
     /// Largest distance (unit robot) from the target that counts as on it (default 1e-11).
     pub tolerance: f64,
 }
+
+impl CoreSettings {
+    /// Whether every setting is within its range: `extra_steps` at most
+    /// [`MAX_EXTRA_STEPS`], `fits_per_length` from 1 to [`MAX_FITS_PER_LENGTH`], `tolerance`
+    /// above 0 and at most 1e-6.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        at_most("extra_steps", self.extra_steps, MAX_EXTRA_STEPS)?;
+        within(
+            "fits_per_length",
+            self.fits_per_length,
+            1,
+            MAX_FITS_PER_LENGTH,
+        )?;
+        positive_up_to("tolerance", self.tolerance, 1e-6)
+    }
+}
+
+/// Most primitives beyond the bound the core may try: each length tries every shape again.
+pub const MAX_EXTRA_STEPS: usize = 24;
+
+/// Most guesses fitted per length and turn count.
+pub const MAX_FITS_PER_LENGTH: usize = 1_000;
 
 impl Default for CoreSettings {
     fn default() -> Self {
@@ -147,7 +170,8 @@ pub struct Found {
 }
 
 /// The shortest schedule the core finds from heading `heading_deg` to (A, B) that `accept`
-/// takes, trying lengths from the bound up to `settings.extra_steps` more.
+/// takes, trying lengths from the bound up to `settings.extra_steps` more; `None` also when
+/// the settings are invalid ([`CoreSettings::validate`]).
 pub fn reach(
     a: Point,
     b: Point,
@@ -157,6 +181,7 @@ pub fn reach(
     room: &Room,
     accept: &mut dyn FnMut(&Schedule) -> bool,
 ) -> Option<Found> {
+    settings.validate().ok()?;
     let sweeps = &limits.sweeps;
     let bound = step_bound(a, b, sweeps);
     let (m0, k0) = (pivot_floor(a, sweeps), tumble_floor(b));
