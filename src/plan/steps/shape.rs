@@ -392,10 +392,10 @@ impl Shape {
             let on = (a - goal.0).norm() + (b - goal.1).norm() <= tol;
             return (on && self.keeps(w0, &z0, sweeps, room)).then_some(z0);
         }
-        // First the target alone, then, where that breaks the room, the room too from there:
-        // the room's residuals pull a fit from afar into minima off the target.
-        // The target alone is first fitted briefly: a fit that is not near it by then is
-        // dropped (most shapes of a length too short for the target end far from it).
+        // The target alone, briefly: a shape not near it by then is dropped (most shapes of a
+        // length too short for the target end far from it). Then the target alone to the
+        // tolerance and, where that breaks the room, the room too from there: the room's
+        // residuals pull a fit from afar into minima off the target.
         let free = Room::default();
         let mut z = z0;
         let stages = [
