@@ -377,7 +377,8 @@ fn the_duration_bound_counts_the_whole_steps_of_the_displacement() {
     // ceil(1 / 0.383) = 3 pivot steps; |B| = 2.5 needs 3 tumbles: 6 primitives. Each step
     // moves A at right angles to its mean heading, and from heading 0 three steps at 87 % of
     // their reach along x cannot swing it near 90 degrees: those 6 need a turn (the bound's
-    // turn-free cut), 7 steps, 3.5 s at 2 Hz.
+    // turn-free cut, which exact proves), 7 steps, 3.5 s at 2 Hz; relaxed's bound counts the
+    // 6 primitives, 3 s.
     let starts = [(-20.0, -20.0), (20.0, -20.0)];
     let seps = [3.0, 9.0];
     let mut toml = String::from("format = 1\n[swarm]\n");
@@ -397,7 +398,8 @@ fn the_duration_bound_counts_the_whole_steps_of_the_displacement() {
         let r = pipeline::solve(&problem, plan::planner(name).unwrap().as_ref());
         assert_eq!(r.status, Status::Solved, "{name}: {:?}", r.reason);
         let lb = r.lower_bound_s.expect("a proven bound");
-        assert!((lb - 3.5).abs() < 1e-9, "{name}: bound {lb} s");
+        let expected = if name == "exact" { 3.5 } else { 3.0 };
+        assert!((lb - expected).abs() < 1e-9, "{name}: bound {lb} s");
         assert!(r.duration_s() >= lb - 1e-9);
         let gap = r.gap.unwrap();
         assert!((gap - (r.duration_s() - lb) / r.duration_s()).abs() < 1e-12);
@@ -815,6 +817,8 @@ fn presolved_programs_of_a_large_swarm_keep_their_optima() {
 fn the_peer_pairs_are_solved_exactly_within_a_sixth_of_their_bound() {
     // The ten two-robot problems the strongest public planner is timed on (fixed targets,
     // 12 mm apart at every instant): nothing to choose, so the whole-step core plans them.
+    // exact's bound proves the turns a plan needs, so its gap is within a sixth; relaxed's
+    // bound counts steps only, and its plan is as short as exact's.
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/instances/peer_pairs");
     let mut files: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
@@ -828,7 +832,8 @@ fn the_peer_pairs_are_solved_exactly_within_a_sixth_of_their_bound() {
         else {
             panic!("{file:?}: explicit targets");
         };
-        for name in ["relaxed", "exact"] {
+        let mut exact_s = f64::INFINITY;
+        for name in ["exact", "relaxed"] {
             let r = pipeline::solve(&problem, plan::planner(name).unwrap().as_ref());
             assert_eq!(
                 r.status,
@@ -846,7 +851,12 @@ fn the_peer_pairs_are_solved_exactly_within_a_sixth_of_their_bound() {
             let lb = r.lower_bound_s.expect("a bound");
             assert!(lb <= r.duration_s() + 1e-9, "{file:?} [{name}]");
             let gap = r.gap.expect("a gap");
-            assert!(gap <= 1.0 / 6.0, "{file:?} [{name}]: gap {gap}");
+            if name == "exact" {
+                assert!(gap <= 1.0 / 6.0, "{file:?} [{name}]: gap {gap}");
+                exact_s = r.duration_s();
+            } else {
+                assert!(r.duration_s() <= exact_s + 1e-9, "{file:?} [{name}]");
+            }
             assert_names_its_passes(&r);
         }
     }

@@ -121,6 +121,7 @@ fn solve_with_room(
     inst.tumble_room = tumble_room;
     inst.extra_split_tumbles = extra_split_tumbles;
     inst.deadline = deadline;
+    inst.prove_turns = planner.thorough();
     let name = planner.name();
     let ms = |c: &Instant| c.elapsed().as_secs_f64() * 1e3;
     if let Some(why) = precheck(&inst) {
@@ -135,6 +136,7 @@ fn solve_with_room(
             let best = goals
                 .into_iter()
                 .filter_map(|goal| core_report(problem, &inst, name, &cand, goal, 0.0))
+                .map(|(report, _)| report)
                 .reduce(|a, b| if better(&b, &a) { b } else { a });
             if let Some(mut report) = best {
                 // Above the core's bound, the full bound (turns, the robots' detours) may be
@@ -171,11 +173,40 @@ fn solve_with_room(
             ..cand.clone()
         });
     }
+    let originals = options.len();
+    let variants_up_to = planner.whole_step_variants();
+    // The report of option `k`, named by the pass it came from.
+    let from_option = |mut report: Report, k: usize| {
+        report.passes.push(if k == 0 {
+            Pass::Choice
+        } else if k < originals {
+            Pass::RunnerUp
+        } else {
+            Pass::Variant
+        });
+        report.passes.sort();
+        report
+    };
+    // Where the starts are given, the choice fixes (A, B), and the core's plan of the
+    // planner's choice to it competes with the older path below, which splits the same legs
+    // otherwise. For a planner that is not thorough, one within `CORE_SLACK_STEPS` of the
+    // core's bound for that (A, B) is the answer: the older path cannot beat it by more.
+    let given_starts = inst.slots.iter().all(|s| s.start.is_some());
+    let core = (given_starts && variants_up_to.is_some() && cand.choice.leg_regions.is_none())
+        .then(|| {
+            let goal = (cand.continuous.a(), cand.continuous.b());
+            core_report(problem, &inst, name, &cand, goal, 0.0)
+        })
+        .flatten()
+        .filter(|(r, _)| r.status.verified());
+    let decisive = |&(_, above): &(Report, usize)| !planner.thorough() && above <= CORE_SLACK_STEPS;
+    if let Some((mut report, _)) = core.clone().filter(decisive) {
+        report.solve_ms = ms(&clock);
+        return report;
+    }
     // Variants made for whole steps, ranked and shortened on their own, so they never take an
     // original's place: for swarms up to the planner's limit, and for larger ones when no
     // original verifies.
-    let originals = options.len();
-    let variants_up_to = planner.whole_step_variants();
     let variants = |options: &[Candidate]| -> Vec<Candidate> {
         options
             .par_iter()
@@ -202,19 +233,7 @@ fn solve_with_room(
     } else {
         &[SplitOrder::Mirror]
     };
-    // The report of option `k`, named by the pass it came from.
-    let from_option = |mut report: Report, k: usize| {
-        report.passes.push(if k == 0 {
-            Pass::Choice
-        } else if k < originals {
-            Pass::RunnerUp
-        } else {
-            Pass::Variant
-        });
-        report.passes.sort();
-        report
-    };
-    let mut reports: Vec<(usize, Report)> = Vec::with_capacity(options.len() * splits.len());
+    let mut reports: Vec<(usize, Report)> = core.into_iter().map(|(r, _)| (0, r)).collect();
     let mut tried: Vec<(crate::motion::Schedule, Vec<crate::geometry::Point>)> = Vec::new();
     // Refits shared by every shortening of this problem's plans.
     let fits = &shared.fits;
@@ -512,8 +531,15 @@ fn whole_steps(
 /// older way (continuous legs made whole, then shortened).
 const CORE_EXTRA_STEPS: usize = 2;
 
+/// Steps above the core's bound at which a planner that is not thorough takes the core's
+/// plan without trying the older path: it is then at most this much longer than any plan to
+/// the same (A, B).
+const CORE_SLACK_STEPS: usize = 1;
+
 /// The whole-step core's plan of a candidate: the shortest schedule it finds to the
-/// candidate's (A, B) that passes verification; `None` when it finds none.
+/// candidate's (A, B) that passes verification, and by how many steps it exceeds the core's
+/// bound for that (A, B), which no schedule to it that keeps the robots apart beats; `None`
+/// when it finds none.
 fn core_report(
     problem: &Problem,
     inst: &Instance,
@@ -521,7 +547,7 @@ fn core_report(
     cand: &Candidate,
     goal: (Point, Point),
     solve_ms: f64,
-) -> Option<Report> {
+) -> Option<(Report, usize)> {
     let req = requirements(problem, inst, cand);
     let robots = &cand.choice.robots;
     let start = crate::sim::SwarmState {
@@ -560,18 +586,15 @@ fn core_report(
         starts: cand.continuous.starts.clone(),
         targets: targets.clone(),
         heading_deg: inst.heading_deg,
-        schedule: found.schedule,
+        schedule: found.schedule.clone(),
         a: goal.0,
         b: goal.1,
         a_waypoints: vec![goal.0],
     };
-    Some(report_plan(
-        problem,
-        inst,
-        name,
-        cand,
-        plan,
-        vec![Pass::Core],
-        solve_ms,
-    ))
+    let mut passes = cand.passes.clone();
+    passes.push(Pass::Core);
+    passes.sort();
+    let above = found.schedule.len().saturating_sub(found.bound);
+    let report = report_plan(problem, inst, name, cand, plan, passes, solve_ms);
+    Some((report, above))
 }

@@ -48,6 +48,11 @@ pub struct Instance {
     /// the robots inside and apart (their headings farther from the chord, in other
     /// proportions). Zero at first; the last repair raises it.
     pub extra_split_tumbles: usize,
+    /// Whether step bounds also try to prove that every plan of the least count turns, which
+    /// adds one ([`Planner::thorough`]). True at first; the pipeline sets the planner's.
+    ///
+    /// [`Planner::thorough`]: crate::plan::Planner::thorough
+    pub prove_turns: bool,
     /// When planning must stop (the budget); none: no limit. It reaches every conic solve as
     /// Clarabel's time limit, and the planners' searches stop at it.
     pub deadline: Option<std::time::Instant>,
@@ -161,6 +166,7 @@ impl Instance {
             heading_deg: problem.heading_deg,
             obstacles: problem.obstacles.clone(),
             tumble_room: 0.0,
+            prove_turns: true,
             extra_split_tumbles: 0,
             deadline: None,
             memo: Default::default(),

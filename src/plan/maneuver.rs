@@ -159,6 +159,10 @@ impl Planner for Maneuver {
         self.inner.whole_step_variants()
     }
 
+    fn thorough(&self) -> bool {
+        self.inner.thorough()
+    }
+
     /// With no obstacles, the plan is the inner planner's.
     fn same_plan_as(&self, problem: &crate::problem::Problem) -> Option<&'static str> {
         problem.obstacles.is_empty().then(|| self.inner.name())

@@ -125,6 +125,14 @@ pub trait Planner: Sync {
         None
     }
 
+    /// Whether this planner spends time for the last step: its step bounds try to prove that
+    /// a plan must turn (one step more, at a cost that can exceed the plan's), and the
+    /// pipeline makes its options in whole steps the older way too where the core already
+    /// has a plan. Default `true`.
+    fn thorough(&self) -> bool {
+        true
+    }
+
     /// Whether problems with obstacles are planned around this planner by the maneuver
     /// machinery ([`maneuver::plan_around`]: its discrete choices made without them, then
     /// chains of free regions); the pipeline wraps it. Default `false`: the planner takes

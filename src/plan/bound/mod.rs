@@ -165,6 +165,9 @@ pub fn least_step_bound(
     let Some(n) = best else {
         return Ok(None);
     };
+    if !inst.prove_turns {
+        return Ok(Some(n));
+    }
     // Every piece that n primitives may serve: one more when each of them needs a turn.
     let limit = n as f64 + ROUNDING_SLACK;
     values.solve_below(inst, &pieces, limit, 0);

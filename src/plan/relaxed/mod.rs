@@ -233,6 +233,12 @@ impl Planner for Relaxed {
             .map(|e| PlanError::Failed(e.to_string()))
     }
 
+    /// The fast planner: its bounds count steps and leave proving a turn to exact, and a
+    /// plan of the core's is taken as it is.
+    fn thorough(&self) -> bool {
+        false
+    }
+
     /// For swarms of up to `best_first_up_to` robots, every runner-up (as `exact`): whole
     /// steps and shortening can reorder choices whose continuous times are close.
     fn shortened(&self, n: usize) -> usize {

@@ -104,7 +104,17 @@ pub fn fixed_candidate(inst: &Instance) -> Option<(Candidate, Vec<(Point, Point)
         min_deg: inst.limits.sweep_min_deg,
         max_deg: inst.limits.sweep_max_deg,
     };
-    let bound = unique.then(|| super::step_bound(a, b, &sweeps));
+    // Every plan keeps the robots apart, so A goes around their discs.
+    let d = inst.limits.min_distance_mm;
+    let mut pairs = Vec::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            let dt = tumbles[i] - tumbles[j];
+            pairs.push((starts[i] - starts[j], seps[i] - seps[j], dt, d));
+        }
+    }
+    let discs = super::close_discs(&pairs);
+    let bound = unique.then(|| super::detour_floor(a, &discs, &sweeps) + super::tumble_floor(b));
     let continuous = Continuous {
         legs: vec![Leg { walk: true, d: a }, Leg { walk: false, d: b }],
         starts,

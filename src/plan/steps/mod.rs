@@ -115,6 +115,38 @@ pub fn step_bound(a: Point, b: Point, sweeps: &Sweeps) -> usize {
     pivot_floor(a, sweeps) + tumble_floor(b)
 }
 
+/// Pivot steps at least needed for `a` when the A path must stay out of the open `discs`
+/// (centre, radius): pairs of robots with equal tumble lengths closer than their distance
+/// (MODEL.md). A pivot step carries A along an arc of radius 1/2 through its sweep, at most
+/// `theta_max / 2` long, over a chord of at most `sin(theta_max / 2)` that lies within the
+/// arc's sagitta of it: so both the shortest path around the discs, in arcs, and the one
+/// around the discs shrunk by the sagitta, in chords, bound the steps.
+pub fn detour_floor(a: Point, discs: &[(Point, f64)], sweeps: &Sweeps) -> usize {
+    let half = (sweeps.max_deg / 2.0).to_radians();
+    let sagitta = crate::plan::instance::zigzag(sweeps.max_deg);
+    let path = |less: f64| {
+        let shrunk: Vec<(Point, f64)> = (discs.iter())
+            .filter(|&&(_, r)| r > less)
+            .map(|&(c, r)| (c, r - less))
+            .collect();
+        crate::plan::detour::shortest_path_around_discs(Point::zeros(), a, &shrunk)
+    };
+    let steps = (path(0.0) / half).max(path(sagitta) / half.sin());
+    // The floor of a straight A, with its one-step special case, holds too.
+    ((steps - 1e-9).ceil().max(0.0) as usize).max(pivot_floor(a, sweeps))
+}
+
+/// The discs of A where two of `pairs` ((p_i - p_j, s_i - s_j, t_i - t_j, distance)) are
+/// too close, for the pairs whose tumble lengths are equal (the others' relative position
+/// moves with B too).
+pub fn close_discs(pairs: &[(Point, f64, f64, f64)]) -> Vec<(Point, f64)> {
+    pairs
+        .iter()
+        .filter(|&&(_, ds, dt, r)| ds.abs() > 1e-9 && dt.abs() <= 1e-9 && r > 0.0)
+        .map(|&(dp, ds, _, r)| (-dp / ds, r / ds.abs()))
+        .collect()
+}
+
 /// Room (mm) a plan keeps beyond the verifier's limits: the core checks the room at quarter
 /// sweeps, and a pair's relative path bows between them by less than this (at 9 mm of
 /// separation difference and sweeps to 90 degrees, 0.04 mm).
@@ -165,7 +197,9 @@ pub fn room(
 #[derive(Debug, Clone)]
 pub struct Found {
     pub schedule: Schedule,
-    /// The bound of [`step_bound`].
+    /// The bound of [`step_bound`], with the pivot steps of [`detour_floor`] around the
+    /// room's discs (less [`PLAN_MARGIN_MM`]): no schedule to (A, B) that keeps the robots
+    /// apart is shorter.
     pub bound: usize,
 }
 
@@ -183,8 +217,15 @@ pub fn reach(
 ) -> Option<Found> {
     settings.validate().ok()?;
     let sweeps = &limits.sweeps;
-    let bound = step_bound(a, b, sweeps);
-    let (m0, k0) = (pivot_floor(a, sweeps), tumble_floor(b));
+    // The robots' distances may force A around their discs: more pivot steps. The room
+    // keeps `PLAN_MARGIN_MM` more than every plan must; the bound takes the distance every
+    // plan keeps.
+    let kept: Vec<_> = (room.pairs.iter())
+        .map(|&(dp, ds, dt, r)| (dp, ds, dt, r - PLAN_MARGIN_MM))
+        .collect();
+    let m0 = detour_floor(a, &close_discs(&kept), sweeps);
+    let k0 = tumble_floor(b);
+    let bound = m0 + k0;
     let max_turns = if limits.turns { 3 } else { 0 };
     for total in bound..=bound + settings.extra_steps {
         for turns in 0..=max_turns.min(total - bound) {
@@ -232,6 +273,18 @@ mod tests {
     use crate::sim::UnitState;
     use rand::{Rng, SeedableRng};
 
+    /// Sweeps from 5 degrees to `max_deg`, turns allowed, half a second a step.
+    fn limits(max_deg: f64) -> StepLimits {
+        StepLimits {
+            sweeps: Sweeps {
+                min_deg: 5.0,
+                max_deg,
+            },
+            turns: true,
+            step_s: 0.5,
+        }
+    }
+
     /// A random schedule of pivot groups and tumbles (no turns).
     fn planted(rng: &mut rand_chacha::ChaCha8Rng, sweeps: &Sweeps) -> Schedule {
         let mut s = Schedule::new();
@@ -259,15 +312,8 @@ mod tests {
     #[test]
     fn planted_targets_are_reached_exactly_and_the_bound_holds() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let sweeps = Sweeps {
-            min_deg: 5.0,
-            max_deg: 45.0,
-        };
-        let limits = StepLimits {
-            sweeps,
-            turns: true,
-            step_s: 0.5,
-        };
+        let limits = limits(45.0);
+        let sweeps = limits.sweeps;
         let (mut longer, mut total) = (0, 0);
         let (mut extra, mut planted_extra) = (0, 0);
         for case in 0..60 {
@@ -323,5 +369,57 @@ mod tests {
             2 * extra <= planted_extra,
             "{extra} steps above the bounds, planted {planted_extra}"
         );
+    }
+
+    #[test]
+    fn a_disc_across_the_way_raises_the_floor_and_the_core_goes_around_it() {
+        let limits = limits(40.0);
+        let sweeps = limits.sweeps;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut planned = 0;
+        for case in 0..12 {
+            let len = rng.gen_range(3.0..6.0);
+            let dir = rng.gen_range(-180.0..180.0_f64).to_radians();
+            let a = Point::new(len * dir.cos(), len * dir.sin());
+            // A disc on the straight way, off its middle to one side.
+            let side = Point::new(-a.y, a.x) / len * rng.gen_range(-0.2..0.2);
+            let (centre, radius) = (0.5 * a + side, 0.3 * len);
+            let floor = detour_floor(a, &[(centre, radius)], &sweeps);
+            assert!(floor > pivot_floor(a, &sweeps), "{case}: {floor}");
+            // A pair of robots whose separations differ by 1 is too close exactly in that
+            // disc; the room keeps the plan margin more.
+            let room = Room {
+                pairs: vec![(-centre, 1.0, 0.0, radius + PLAN_MARGIN_MM)],
+                robots: Vec::new(),
+            };
+            let Some(found) = reach(
+                a,
+                Point::zeros(),
+                0.0,
+                &limits,
+                &CoreSettings::default(),
+                &room,
+                &mut |_| true,
+            ) else {
+                continue;
+            };
+            planned += 1;
+            assert!(found.bound >= floor, "{case}");
+            let mut state = UnitState::new(0.0);
+            let mut pivots = 0;
+            for step in &found.schedule.steps {
+                state = state.after(&step.primitive);
+                pivots += usize::from(matches!(step.primitive, Primitive::Pivot { .. }));
+                assert!(
+                    (state.a - centre).norm() >= radius,
+                    "{case}: inside the disc"
+                );
+            }
+            assert!(
+                pivots >= floor,
+                "{case}: {pivots} pivot steps, floor {floor}"
+            );
+        }
+        assert!(planned >= 8, "{planned} of 12 planned");
     }
 }
