@@ -5,11 +5,11 @@
 //! is solved once and its status printed (`solved`, `approximate`, `failed verification`, ...),
 //! so the times can be read with what they bought.
 //!
-//! Sizes: `relaxed` and `leader` run n = 3, 4, 5, 6, 10, 20, 50, 100, and `relaxed` also a
-//! designed-start instance of n = 1000 (`relaxed/designed/1000`). `exact` runs n = 3..=6
-//! only: it enumerates every kind sequence and (with given starts) every assignment, which is
-//! about a second at n = 6 and grows factorially beyond (its 50,000-choice cap would make
-//! larger sizes a measure of the cap, not of the planner).
+//! Sizes: `relaxed` runs n = 2, 3, 4, 5, 6, 10, 20, 50, 100 and a designed-start instance of
+//! n = 1000 (`relaxed/designed/1000`), `leader` n = 3 to 100. `exact` runs n = 2..=6 only:
+//! it enumerates every kind sequence and (with given starts) every assignment, which is about
+//! a second at n = 6 and grows factorially beyond (its 50,000-choice cap would make larger
+//! sizes a measure of the cap, not of the planner).
 //!
 //! The planners solve independent discrete choices, sector relaxations and whole-step
 //! options in parallel (rayon's global pool: every core unless `RAYON_NUM_THREADS` says
@@ -30,8 +30,8 @@ const SEED: u64 = 1;
 
 /// Planners and the sizes each is timed on.
 const PLANS: [(&str, &[usize]); 3] = [
-    ("relaxed", &[3, 4, 5, 6, 10, 20, 50, 100]),
-    ("exact", &[3, 4, 5, 6]),
+    ("relaxed", &[2, 3, 4, 5, 6, 10, 20, 50, 100]),
+    ("exact", &[2, 3, 4, 5, 6]),
     ("leader", &[3, 4, 5, 6, 10, 20, 50, 100]),
 ];
 
