@@ -189,8 +189,9 @@ fn solve_with_room(
     };
     // Where the starts are given, the choice fixes (A, B), and the core's plan of the
     // planner's choice to it competes with the older path below, which splits the same legs
-    // otherwise. For a planner that is not thorough, one within `CORE_SLACK_STEPS` of the
-    // core's bound for that (A, B) is the answer: the older path cannot beat it by more.
+    // otherwise. For a planner that is not thorough, a core plan within `CORE_SLACK_STEPS` of
+    // the core's bound for that (A, B) is the answer: no plan to the same (A, B) is shorter
+    // by more, and the runners-up and variants are not tried.
     let given_starts = inst.slots.iter().all(|s| s.start.is_some());
     let core = (given_starts && variants_up_to.is_some() && cand.choice.leg_regions.is_none())
         .then(|| {
