@@ -128,7 +128,7 @@ pub trait Planner: Sync {
     /// Whether this planner spends time for the last step: its step bounds try to prove that
     /// a plan must turn (one step more, at a cost that can exceed the plan's), and the
     /// pipeline makes its options in whole steps the older way too where the core already
-    /// has a plan. Default `true`.
+    /// has a plan within a step of the core's bound. Default `true`.
     fn thorough(&self) -> bool {
         true
     }

@@ -8,8 +8,8 @@
 /// it changed the plan: ties keep the earlier.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Pass {
-    /// The whole-step core: on an instance that leaves nothing to choose, and for a planner
-    /// that is not thorough, on given starts, to its choice's (A, B).
+    /// The whole-step core: on an instance that leaves nothing to choose, and on given starts
+    /// to the (A, B) of the planner's choice.
     Core,
     /// The one discrete choice there is, solved.
     Single,

@@ -234,7 +234,7 @@ impl Planner for Relaxed {
     }
 
     /// The fast planner: its bounds count steps and leave proving a turn to exact, and a
-    /// plan of the core's is taken as it is.
+    /// core plan within a step of the core's bound is taken without the older path.
     fn thorough(&self) -> bool {
         false
     }
