@@ -139,9 +139,10 @@ fn solve_with_room(
                 .map(|(report, _)| report)
                 .reduce(|a, b| if better(&b, &a) { b } else { a });
             if let Some(mut report) = best {
-                // Above the core's bound, the full bound (turns, the robots' detours) may be
-                // higher.
-                if cand.step_bound.is_none_or(|b| report.steps() > b) {
+                // Above the core's bound, a thorough planner's full bound (turns) may be
+                // higher; without a core bound (a rigid group), the full bound is the bound.
+                let above = |b: usize| planner.thorough() && report.steps() > b;
+                if cand.step_bound.is_none_or(above) {
                     if let Ok(full) = crate::plan::bound::step_bound(&inst, &cand.choice, 0.0) {
                         raise_bound(&mut report, full, problem.limits.step_rate_hz);
                     }
