@@ -201,11 +201,13 @@ fn solve_with_room(
         })
         .flatten()
         .filter(|(r, _)| r.status.verified());
-    let decisive = |&(_, above): &(Report, usize)| !planner.thorough() && above <= CORE_SLACK_STEPS;
-    if let Some((mut report, _)) = core.clone().filter(decisive) {
-        report.solve_ms = ms(&clock);
-        return report;
-    }
+    let core = match core {
+        Some((mut report, above)) if !planner.thorough() && above <= CORE_SLACK_STEPS => {
+            report.solve_ms = ms(&clock);
+            return report;
+        }
+        other => other.map(|(report, _)| report),
+    };
     // Variants made for whole steps, ranked and shortened on their own, so they never take an
     // original's place: for swarms up to the planner's limit, and for larger ones when no
     // original verifies.
@@ -235,7 +237,7 @@ fn solve_with_room(
     } else {
         &[SplitOrder::Mirror]
     };
-    let mut reports: Vec<(usize, Report)> = core.into_iter().map(|(r, _)| (0, r)).collect();
+    let mut reports: Vec<(usize, Report)> = core.into_iter().map(|r| (0, r)).collect();
     let mut tried: Vec<(crate::motion::Schedule, Vec<crate::geometry::Point>)> = Vec::new();
     // Refits shared by every shortening of this problem's plans.
     let fits = &shared.fits;
@@ -583,12 +585,13 @@ fn core_report(
         &room,
         &mut accept,
     )?;
+    let above = found.schedule.len().saturating_sub(found.bound);
     let plan = Plan {
         robots: robots.clone(),
         starts: cand.continuous.starts.clone(),
         targets: targets.clone(),
         heading_deg: inst.heading_deg,
-        schedule: found.schedule.clone(),
+        schedule: found.schedule,
         a: goal.0,
         b: goal.1,
         a_waypoints: vec![goal.0],
@@ -596,7 +599,6 @@ fn core_report(
     let mut passes = cand.passes.clone();
     passes.push(Pass::Core);
     passes.sort();
-    let above = found.schedule.len().saturating_sub(found.bound);
     let report = report_plan(problem, inst, name, cand, plan, passes, solve_ms);
     Some((report, above))
 }
